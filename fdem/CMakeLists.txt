@@ -1,0 +1,29 @@
+configure_file(core/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/core/version.h @ONLY)
+
+add_library(fdem
+  driver/run.cpp
+  element/block_schedule.cpp
+  element/tri3_plane_stress.cpp
+  io/atomic_file.cpp
+  io/toml_reader.cpp
+  io/xdmf_writer.cpp
+  material/elastic_material.cpp
+  material/material_library.cpp
+  mesh/gmsh_reader.cpp
+  mesh/mesh.cpp
+  model/model_file.cpp
+  model/time_function.cpp
+  solver/explicit_solver.cpp
+)
+add_library(fdem::fdem ALIAS fdem)
+target_include_directories(fdem PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
+target_compile_definitions(fdem PRIVATE FDEM_DATA_DIR="${FDEM_DATA_DIR}")
+target_link_libraries(fdem
+  PUBLIC fdem::options OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus fmt::fmt
+  PRIVATE gmsh::gmsh hdf5::hdf5 MPI::MPI_C nlohmann_json::nlohmann_json)
+
+add_executable(fdem_cli app/main.cpp)
+set_target_properties(fdem_cli PROPERTIES OUTPUT_NAME fdem RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+target_link_libraries(fdem_cli PRIVATE fdem CLI11::CLI11)

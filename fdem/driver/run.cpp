@@ -1,0 +1,293 @@
+#include "driver/run.h"
+
+#include "core/error.h"
+#include "core/version.h"
+#include "io/atomic_file.h"
+#include "io/xdmf_writer.h"
+#include "solver/explicit_solver.h"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+
+namespace fdem::driver
+{
+
+namespace
+{
+std::atomic<int> g_signal{0};
+extern "C" void on_signal(int sig) { g_signal.store(sig); }
+
+/// Installs SIGINT/SIGTERM handlers for the duration of a run.
+class SignalGuard
+{
+public:
+  SignalGuard()
+  {
+    g_signal.store(0);
+    old_int_ = std::signal(SIGINT, on_signal);
+    old_term_ = std::signal(SIGTERM, on_signal);
+  }
+  ~SignalGuard()
+  {
+    std::signal(SIGINT, old_int_);
+    std::signal(SIGTERM, old_term_);
+  }
+  SignalGuard(const SignalGuard&) = delete;
+  SignalGuard& operator=(const SignalGuard&) = delete;
+
+private:
+  void (*old_int_)(int) = nullptr;
+  void (*old_term_)(int) = nullptr;
+};
+
+bool all_finite(std::span<const double> v)
+{
+  return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+}
+
+std::string fmt_duration(double s)
+{
+  if (s < 120)
+    return fmt::format("{:.1f} s", s);
+  if (s < 7200)
+    return fmt::format("{:.1f} min", s / 60);
+  return fmt::format("{:.1f} h", s / 3600);
+}
+
+bool has_field(const model::Model& m, const char* name)
+{
+  return std::find(m.output.fields.begin(), m.output.fields.end(), name) != m.output.fields.end();
+}
+
+/// Steps during which the energy error is not judged: the trapezoidal
+/// external work lags the kinetic energy by one step at the start of a
+/// load, so the relative error is O(1) for the first few steps.
+constexpr long startup_steps = 100;
+/// Consecutive steps above the threshold that count as a blow-up.
+constexpr int blowup_persistence = 10;
+} // namespace
+
+RunSummary run(const model::Model& model, const RunOptions& options)
+{
+  using clock = std::chrono::steady_clock;
+  const auto t_start = clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(clock::now() - t_start).count(); };
+  std::filesystem::create_directories(options.out_dir);
+  // Remove the results of an earlier run so that nothing stale looks current.
+  for (const char* f : {"results.xdmf", "results.h5", "history.csv", "energy.csv", "run.json"})
+    std::filesystem::remove(options.out_dir / f);
+
+  SignalGuard signals;
+  solver::ExplicitSolver solver(model, options.threads);
+  const double t_end = model.time.end;
+
+  io::XdmfWriter xdmf(options.out_dir);
+  io::AtomicTextFile history(options.out_dir / "history.csv");
+  io::AtomicTextFile energy(options.out_dir / "energy.csv");
+  {
+    std::string h = "step,time";
+    for (const auto& p : model.probes)
+      for (const char* q : {"ux", "uy", "vx", "vy", "ax", "ay"})
+        h += fmt::format(",{}.{}", p.name, q);
+    history.write(h + "\n");
+    energy.write("step,time,dt,kinetic,strain,contact,dissipated,external_work,energy_error\n");
+  }
+
+  const bool want_u = has_field(model, "displacement"), want_v = has_field(model, "velocity");
+  const bool want_s = has_field(model, "stress"), want_e = has_field(model, "strain");
+  std::vector<double> u_n, v_n, eps, sig;
+  int mesh_id = -1, mesh_version = -1;
+
+  RunSummary sum;
+  sum.stable_dt = solver.stable_step().dt;
+  sum.dt = solver.next_dt();
+
+  // A frame is written only if its data are finite: a blow-up never puts
+  // NaNs into the results.
+  auto write_frame = [&]() -> bool
+  {
+    u_n.resize(solver.displacement().size());
+    v_n.resize(u_n.size());
+    solver.displacement_at_station(u_n);
+    solver.velocity_at_station(v_n);
+    if (!all_finite(u_n) || !all_finite(v_n))
+      return false;
+    if (solver.mesh_version() != mesh_version)
+    {
+      mesh_id = xdmf.write_mesh(solver.coordinates(), solver.elements().connectivity(),
+                                solver.elements().section_of_cell());
+      mesh_version = solver.mesh_version();
+    }
+    xdmf.begin_frame(solver.station_time(), solver.station_step(), mesh_id);
+    if (want_u)
+      xdmf.node_vector("displacement", u_n);
+    if (want_v)
+      xdmf.node_vector("velocity", v_n);
+    if (want_s || want_e)
+    {
+      const auto nc = static_cast<std::size_t>(solver.elements().size());
+      eps.resize(3 * nc);
+      sig.resize(3 * nc);
+      solver.elements().strain_stress(u_n, eps, sig);
+      if (want_s)
+        xdmf.cell_tensor("stress", sig);
+      if (want_e)
+        xdmf.cell_tensor("strain", eps);
+    }
+    xdmf.end_frame();
+    ++sum.frames;
+    return true;
+  };
+
+  auto write_rows = [&]
+  {
+    const auto& e = solver.energies();
+    energy.write(fmt::format("{},{:.12g},{:.6g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.6g}\n",
+                             solver.station_step(), solver.station_time(), solver.last_dt(),
+                             e.kinetic, e.strain, e.contact, e.dissipated, e.external_work,
+                             e.error()));
+    std::string row = fmt::format("{},{:.12g}", solver.station_step(), solver.station_time());
+    const auto a = solver.acceleration();
+    for (const auto& p : model.probes)
+    {
+      const std::size_t i = 2 * static_cast<std::size_t>(p.node);
+      row += fmt::format(",{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g}",
+                         solver.displacement_at_station(i), solver.displacement_at_station(i + 1),
+                         solver.velocity_at_station(i), solver.velocity_at_station(i + 1), a[i],
+                         a[i + 1]);
+    }
+    history.write(row + "\n");
+    ++sum.history_rows;
+  };
+
+  const double eps_t = 1e-9 * t_end;
+  double next_history = 0, next_field = 0, next_progress = options.progress_interval;
+  int above = 0;
+  sum.status = "completed";
+  bool done = false;
+  while (!done)
+  {
+    solver.step(t_end);
+    const double ts = solver.station_time();
+    const bool last = ts >= t_end - eps_t ||
+                      (model.time.max_steps > 0 && solver.step_count() >= model.time.max_steps);
+    const auto& e = solver.energies();
+    const double err = e.error();
+
+    // Divergence: a non-finite energy, or an energy error above the limit for
+    // several consecutive steps after the start-up transient.
+    const bool finite = std::isfinite(e.kinetic) && std::isfinite(e.strain) &&
+                        std::isfinite(e.external_work);
+    if (solver.station_step() >= startup_steps && finite)
+    {
+      sum.max_energy_error = std::max(sum.max_energy_error, err);
+      above = err > model.checks.abort_energy_error ? above + 1 : 0;
+    }
+    if (!finite || above >= blowup_persistence)
+    {
+      sum.status = "diverged";
+      sum.diverged_at_step = solver.station_step();
+      sum.message = fmt::format(
+          "{}: run diverged at step {} (t = {:.6g} s): {}; results up to the last good output "
+          "were kept",
+          model.file, solver.station_step(), ts,
+          finite ? fmt::format("energy_error {:.3g} above checks.abort_energy_error = {:g}", err,
+                               model.checks.abort_energy_error)
+                 : std::string("non-finite energy (NaN or overflow)"));
+      break;
+    }
+
+    if (last || ts >= next_history - eps_t || model.output.history_interval <= 0)
+    {
+      write_rows();
+      if (model.output.history_interval > 0)
+        next_history = (std::floor(ts / model.output.history_interval + 1e-9) + 1) *
+                       model.output.history_interval;
+    }
+    if (last || ts >= next_field - eps_t)
+    {
+      if (!write_frame())
+      {
+        sum.status = "diverged";
+        sum.diverged_at_step = solver.station_step();
+        sum.message = fmt::format("{}: run diverged at step {} (t = {:.6g} s): non-finite "
+                                  "displacement or velocity; results up to the last good output "
+                                  "were kept",
+                                  model.file, solver.station_step(), ts);
+        break;
+      }
+      next_field = model.output.field_interval > 0
+                       ? (std::floor(ts / model.output.field_interval + 1e-9) + 1) *
+                             model.output.field_interval
+                       : t_end;
+    }
+    if (!options.quiet && elapsed() >= next_progress)
+    {
+      const double el = elapsed();
+      const double eta = ts > 0 ? el * (t_end - ts) / ts : 0;
+      std::fprintf(stderr,
+                   "step %ld  t = %.4e s  dt = %.3e s  energy error %.2e  elapsed %s  left %s\n",
+                   solver.station_step(), ts, solver.last_dt(), err, fmt_duration(el).c_str(),
+                   fmt_duration(eta).c_str());
+      next_progress = el + options.progress_interval;
+    }
+    if (g_signal.load() != 0)
+    {
+      sum.status = "interrupted";
+      sum.message = fmt::format("{}: interrupted by signal {} at step {} (t = {:.6g} s); results "
+                                "up to this step were kept",
+                                model.file, g_signal.load(), solver.station_step(), ts);
+      if (!(ts >= next_field - eps_t))
+        write_frame();
+      break;
+    }
+    done = last;
+  }
+
+  history.commit();
+  energy.commit();
+  xdmf.finalize();
+
+  sum.steps = solver.step_count();
+  sum.end_time = solver.station_time();
+  sum.wall_time = elapsed();
+  sum.final_energy_error = solver.energies().error();
+  sum.element_updates_per_second =
+      sum.wall_time > 0 ? static_cast<double>(sum.steps) * solver.elements().size() / sum.wall_time
+                        : 0;
+  nlohmann::json j;
+  j["version"] = fdem::version;
+  j["model"] = model.file;
+  j["title"] = model.title;
+  j["status"] = sum.status;
+  if (!sum.message.empty())
+    j["message"] = sum.message;
+  if (sum.diverged_at_step >= 0)
+    j["diverged_at_step"] = sum.diverged_at_step;
+  j["steps"] = sum.steps;
+  j["end_time"] = sum.end_time;
+  j["wall_time_s"] = sum.wall_time;
+  j["element_updates_per_second"] = sum.element_updates_per_second;
+  j["final_energy_error"] = std::isfinite(sum.final_energy_error) ? sum.final_energy_error : -1.0;
+  j["max_energy_error"] = sum.max_energy_error;
+  j["stable_dt"] = sum.stable_dt;
+  j["dt"] = sum.dt;
+  j["nodes"] = solver.num_nodes();
+  j["elements"] = solver.elements().size();
+  j["threads"] = solver.threads();
+  j["frames"] = sum.frames;
+  j["history_rows"] = sum.history_rows;
+  j["memory_bytes"] = solver.memory_bytes();
+  j["critical_element"] = solver.stable_step().cell;
+  io::write_file_atomic(options.out_dir / "run.json", j.dump(2) + "\n");
+  return sum;
+}
+
+} // namespace fdem::driver

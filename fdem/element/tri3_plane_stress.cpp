@@ -1,0 +1,246 @@
+#include "element/tri3_plane_stress.h"
+
+#include "core/error.h"
+
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace fdem::element
+{
+
+void Tri3PlaneStress::build(std::span<const double> x, std::span<const std::int32_t> conn,
+                            std::span<const std::int32_t> section_of_cell,
+                            std::span<const Section> sections, const std::string& source,
+                            std::int32_t block_size)
+{
+  const auto ne = static_cast<std::int32_t>(conn.size() / 3);
+  num_nodes_ = static_cast<std::int32_t>(x.size() / 2);
+  sections_.assign(sections.begin(), sections.end());
+  qtab_.clear();
+  for (const auto& s : sections_)
+  {
+    const auto& q = s.Q;
+    qtab_.insert(qtab_.end(), {q[0], q[1], q[2], q[4], q[5], q[8]});
+  }
+  conn_.assign(conn.begin(), conn.end());
+  section_.assign(section_of_cell.begin(), section_of_cell.end());
+  geom_.resize(5 * static_cast<std::size_t>(ne));
+  for (std::int32_t e = 0; e < ne; ++e)
+  {
+    const std::int32_t n0 = conn_[3 * e], n1 = conn_[3 * e + 1], n2 = conn_[3 * e + 2];
+    const double x0 = x[2 * n0], y0 = x[2 * n0 + 1];
+    const double x1 = x[2 * n1], y1 = x[2 * n1 + 1];
+    const double x2 = x[2 * n2], y2 = x[2 * n2 + 1];
+    const double two_a = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
+    const double scale = std::max({std::abs(x1 - x0), std::abs(x2 - x0), std::abs(y1 - y0),
+                                   std::abs(y2 - y0), std::numeric_limits<double>::min()});
+    if (!(two_a > 1e-12 * scale * scale))
+      throw InputError(fmt::format(
+          "{}: element {} (nodes {} {} {}, centroid ({:.6g}, {:.6g})) is inverted or degenerate: "
+          "signed area {:.6g}",
+          source, e, n0, n1, n2, (x0 + x1 + x2) / 3, (y0 + y1 + y2) / 3, 0.5 * two_a));
+    const double s = section_[e];
+    if (s < 0 || s >= static_cast<double>(sections_.size()))
+      throw InputError(fmt::format("{}: element {} has no section", source, e));
+    double* g = &geom_[5 * static_cast<std::size_t>(e)];
+    g[0] = (y1 - y2) / two_a; // dN0/dx
+    g[1] = (y2 - y0) / two_a; // dN1/dx
+    g[2] = (x2 - x1) / two_a; // dN0/dy
+    g[3] = (x0 - x2) / two_a; // dN1/dy
+    g[4] = 0.5 * two_a * sections_[section_[e]].thickness;
+  }
+  schedule_ = make_block_schedule(conn_, 3, num_nodes_, block_size);
+}
+
+namespace
+{
+/// Internal forces of the elements [e0, e1): gather, compute, scatter.
+template <bool Energy>
+double tri3_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __restrict conn,
+                   const double* __restrict geom, const std::int32_t* __restrict sec,
+                   const double* __restrict qtab, const double* __restrict u,
+                   double* __restrict f)
+{
+  double energy = 0;
+  for (std::int32_t e = e0; e < e1; ++e)
+  {
+    const std::int32_t n0 = conn[3 * e], n1 = conn[3 * e + 1], n2 = conn[3 * e + 2];
+    const double* g = geom + 5 * static_cast<std::size_t>(e);
+    const double b0 = g[0], b1 = g[1], b2 = -g[0] - g[1];
+    const double c0 = g[2], c1 = g[3], c2 = -g[2] - g[3];
+    const double vol = g[4];
+    const double ux0 = u[2 * n0], uy0 = u[2 * n0 + 1];
+    const double ux1 = u[2 * n1], uy1 = u[2 * n1 + 1];
+    const double ux2 = u[2 * n2], uy2 = u[2 * n2 + 1];
+    const double exx = b0 * ux0 + b1 * ux1 + b2 * ux2;
+    const double eyy = c0 * uy0 + c1 * uy1 + c2 * uy2;
+    const double gxy = c0 * ux0 + c1 * ux1 + c2 * ux2 + b0 * uy0 + b1 * uy1 + b2 * uy2;
+    const double* q = qtab + 6 * sec[e];
+    const double sxx = q[0] * exx + q[1] * eyy + q[2] * gxy;
+    const double syy = q[1] * exx + q[3] * eyy + q[4] * gxy;
+    const double sxy = q[2] * exx + q[4] * eyy + q[5] * gxy;
+    if constexpr (Energy)
+      energy += 0.5 * vol * (sxx * exx + syy * eyy + sxy * gxy);
+    const double vx = vol * sxx, vy = vol * syy, vs = vol * sxy;
+    f[2 * n0] += b0 * vx + c0 * vs;
+    f[2 * n0 + 1] += c0 * vy + b0 * vs;
+    f[2 * n1] += b1 * vx + c1 * vs;
+    f[2 * n1 + 1] += c1 * vy + b1 * vs;
+    f[2 * n2] += b2 * vx + c2 * vs;
+    f[2 * n2 + 1] += c2 * vy + b2 * vs;
+  }
+  return energy;
+}
+} // namespace
+
+void Tri3PlaneStress::add_internal_forces(std::span<const double> u, std::span<double> f,
+                                          bool energy, std::span<double> energy_slot) const
+{
+  const std::int32_t ne = size();
+  const std::int32_t bs = schedule_.block_size;
+  const int ncol = schedule_.num_colours();
+  double e_local = 0;
+  for (int c = 0; c < ncol; ++c)
+  {
+    const std::int32_t b0 = schedule_.colour_offsets[c], b1 = schedule_.colour_offsets[c + 1];
+#pragma omp for schedule(static)
+    for (std::int32_t i = b0; i < b1; ++i)
+    {
+      const std::int32_t blk = schedule_.blocks[i];
+      const std::int32_t e0 = blk * bs, e1 = std::min(ne, e0 + bs);
+      if (energy)
+        e_local += tri3_forces<true>(e0, e1, conn_.data(), geom_.data(), section_.data(),
+                                     qtab_.data(), u.data(), f.data());
+      else
+        tri3_forces<false>(e0, e1, conn_.data(), geom_.data(), section_.data(), qtab_.data(),
+                           u.data(), f.data());
+    }
+  }
+  if (energy)
+    energy_slot[omp_get_thread_num()] += e_local;
+}
+
+double Tri3PlaneStress::strain_energy(std::span<const double> u) const
+{
+  std::vector<double> f(u.size(), 0.0);
+  double e = 0;
+  std::span<double> slot(&e, 1);
+  // Outside a parallel region the omp for runs serially on thread 0.
+  add_internal_forces(u, f, true, slot);
+  return e;
+}
+
+void Tri3PlaneStress::add_lumped_mass(std::span<double> node_mass) const
+{
+  for (std::int32_t e = 0; e < size(); ++e)
+  {
+    const double m = sections_[section_[e]].rho * volume(e) / 3.0;
+    for (int k = 0; k < 3; ++k)
+      node_mass[conn_[3 * e + k]] += m;
+  }
+}
+
+StableStep Tri3PlaneStress::stable_time_step(std::span<const double> x) const
+{
+  // For one element K_e = V B^T D B and M_e = (rho V / 3) I, so
+  // lambda_max(M_e^-1 K_e) = 3/rho lambda_max(B^T D B) = 3/rho lambda_max(R^T (B B^T) R)
+  // with D = R R^T (Cholesky): a 3x3 symmetric eigenvalue in closed form.
+  std::vector<material::Stiffness2D> chol(sections_.size());
+  std::vector<double> speed(sections_.size());
+  for (std::size_t s = 0; s < sections_.size(); ++s)
+  {
+    const auto& d = sections_[s].Q;
+    auto& r = chol[s]; // lower triangular
+    r = {};
+    r[0] = std::sqrt(d[0]);
+    r[3] = d[3] / r[0];
+    r[6] = d[6] / r[0];
+    r[4] = std::sqrt(d[4] - r[3] * r[3]);
+    r[7] = (d[7] - r[6] * r[3]) / r[4];
+    r[8] = std::sqrt(d[8] - r[6] * r[6] - r[7] * r[7]);
+    speed[s] = material::max_wave_speed(d, sections_[s].rho);
+  }
+  StableStep best;
+  best.dt = std::numeric_limits<double>::infinity();
+  for (std::int32_t e = 0; e < size(); ++e)
+  {
+    const double* g = &geom_[5 * static_cast<std::size_t>(e)];
+    const double b[3] = {g[0], g[1], -g[0] - g[1]};
+    const double c[3] = {g[2], g[3], -g[2] - g[3]};
+    double bb = 0, cc = 0, bc = 0;
+    for (int i = 0; i < 3; ++i)
+      bb += b[i] * b[i], cc += c[i] * c[i], bc += b[i] * c[i];
+    const material::Stiffness2D G = {bb, 0, bc, 0, cc, bc, bc, bc, bb + cc};
+    const auto& r = chol[section_[e]];
+    material::Stiffness2D gr{}, s{};
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        for (int k = 0; k < 3; ++k)
+          gr[3 * i + j] += G[3 * i + k] * r[3 * k + j];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        for (int k = 0; k < 3; ++k)
+          s[3 * i + j] += r[3 * k + i] * gr[3 * k + j];
+    const double lam = material::max_eigenvalue_sym3(s);
+    const double omega2 = 3.0 * lam / sections_[section_[e]].rho;
+    const double dt = 2.0 / std::sqrt(omega2);
+    if (dt < best.dt)
+    {
+      best.dt = dt;
+      best.cell = e;
+    }
+  }
+  if (best.cell >= 0)
+  {
+    const std::int32_t e = best.cell;
+    best.wave_speed = speed[section_[e]];
+    best.length = best.dt * best.wave_speed;
+    double lmax = 0;
+    for (int k = 0; k < 3; ++k)
+    {
+      const std::int32_t a = conn_[3 * e + k], b = conn_[3 * e + (k + 1) % 3];
+      lmax = std::max(lmax, std::hypot(x[2 * a] - x[2 * b], x[2 * a + 1] - x[2 * b + 1]));
+    }
+    best.min_altitude = 2.0 * volume(e) / sections_[section_[e]].thickness / lmax;
+  }
+  return best;
+}
+
+void Tri3PlaneStress::strain_stress(std::span<const double> u, std::span<double> strain,
+                                    std::span<double> stress) const
+{
+  for (std::int32_t e = 0; e < size(); ++e)
+  {
+    const std::int32_t n[3] = {conn_[3 * e], conn_[3 * e + 1], conn_[3 * e + 2]};
+    const double* g = &geom_[5 * static_cast<std::size_t>(e)];
+    const double b[3] = {g[0], g[1], -g[0] - g[1]};
+    const double c[3] = {g[2], g[3], -g[2] - g[3]};
+    double exx = 0, eyy = 0, gxy = 0;
+    for (int k = 0; k < 3; ++k)
+    {
+      exx += b[k] * u[2 * n[k]];
+      eyy += c[k] * u[2 * n[k] + 1];
+      gxy += c[k] * u[2 * n[k]] + b[k] * u[2 * n[k] + 1];
+    }
+    const double* q = &qtab_[6 * section_[e]];
+    strain[3 * e] = exx;
+    strain[3 * e + 1] = eyy;
+    strain[3 * e + 2] = 0.5 * gxy;
+    stress[3 * e] = q[0] * exx + q[1] * eyy + q[2] * gxy;
+    stress[3 * e + 1] = q[1] * exx + q[3] * eyy + q[4] * gxy;
+    stress[3 * e + 2] = q[2] * exx + q[4] * eyy + q[5] * gxy;
+  }
+}
+
+std::size_t Tri3PlaneStress::memory_bytes() const
+{
+  return conn_.capacity() * sizeof(std::int32_t) + geom_.capacity() * sizeof(double) +
+         section_.capacity() * sizeof(std::int32_t) + qtab_.capacity() * sizeof(double) +
+         schedule_.memory_bytes();
+}
+
+} // namespace fdem::element

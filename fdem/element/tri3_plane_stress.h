@@ -1,0 +1,90 @@
+#pragma once
+/// The set of 3-node plane-stress triangles of a model: precomputed
+/// geometry in flat arrays and the data-oriented internal force kernel.
+
+#include "element/block_schedule.h"
+#include "material/elastic_material.h"
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace fdem::element
+{
+
+/// Elastic section: stiffness in global axes, density, thickness.
+struct Section
+{
+  std::string name;
+  material::Stiffness2D Q{}; ///< global-axes plane-stress stiffness
+  double rho = 0;
+  double thickness = 0;
+};
+
+/// Result of the stable time step search.
+struct StableStep
+{
+  double dt = 0;             ///< smallest 2 / omega_max over the elements
+  std::int32_t cell = -1;    ///< element that sets it
+  double wave_speed = 0;     ///< largest plane wave speed of that element's section
+  double length = 0;         ///< dt * wave_speed: the element's effective length
+  double min_altitude = 0;   ///< smallest altitude of that element
+};
+
+class Tri3PlaneStress
+{
+public:
+  /// Block size of the threading schedule (elements per block).
+  static constexpr std::int32_t default_block_size = 256;
+
+  /// Precompute shape-function gradients and volumes. `source` names the
+  /// mesh in messages. Throws InputError for an element of non-positive
+  /// area (naming the cell, its centroid and its signed area).
+  void build(std::span<const double> x, std::span<const std::int32_t> conn,
+             std::span<const std::int32_t> section_of_cell, std::span<const Section> sections,
+             const std::string& source, std::int32_t block_size = default_block_size);
+
+  std::int32_t size() const { return static_cast<std::int32_t>(section_.size()); }
+  std::int32_t num_nodes() const { return num_nodes_; }
+  std::span<const std::int32_t> connectivity() const { return conn_; }
+  std::span<const std::int32_t> section_of_cell() const { return section_; }
+  const std::vector<Section>& sections() const { return sections_; }
+  const BlockSchedule& schedule() const { return schedule_; }
+  double volume(std::int32_t e) const { return geom_[5 * e + 4]; }
+
+  /// f += f_int(u). Must be called by every thread of an enclosing OpenMP
+  /// parallel region (or outside any, then serially). With `energy`, each
+  /// thread adds its share of the strain energy 1/2 u.K.u to
+  /// energy_slot[omp_get_thread_num()].
+  void add_internal_forces(std::span<const double> u, std::span<double> f, bool energy,
+                           std::span<double> energy_slot) const;
+
+  /// Strain energy 1/2 sum V eps.sigma (serial; for tests and output).
+  double strain_energy(std::span<const double> u) const;
+
+  /// Lumped mass: each node gets rho V / 3 of every element around it.
+  void add_lumped_mass(std::span<double> node_mass) const;
+
+  /// Exact element bound of the lumped-mass central-difference limit:
+  /// dt_e = 2 / sqrt(lambda_max(M_e^-1 K_e)); the global limit is at least
+  /// the smallest of these (the element eigenvalue inequality).
+  StableStep stable_time_step(std::span<const double> x) const;
+
+  /// Strain (tensor components xx, yy, xy) and stress (xx, yy, xy) per cell.
+  void strain_stress(std::span<const double> u, std::span<double> strain,
+                     std::span<double> stress) const;
+
+  std::size_t memory_bytes() const;
+
+private:
+  std::int32_t num_nodes_ = 0;
+  std::vector<std::int32_t> conn_;    ///< 3 per element
+  std::vector<double> geom_;          ///< 5 per element: dN0/dx, dN1/dx, dN0/dy, dN1/dy, V
+  std::vector<std::int32_t> section_; ///< section per element
+  std::vector<double> qtab_;          ///< 6 per section: Q11 Q12 Q16 Q22 Q26 Q66
+  std::vector<Section> sections_;
+  BlockSchedule schedule_;
+};
+
+} // namespace fdem::element

@@ -1,0 +1,265 @@
+#include "io/toml_reader.h"
+
+#include "core/error.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+namespace fdem::io
+{
+
+std::string location(const std::string& file, const toml::node* node)
+{
+  if (node && node->source().begin)
+    return fmt::format("{}:{}:{}", file, node->source().begin.line, node->source().begin.column);
+  return file;
+}
+
+std::string value_text(const toml::node* node)
+{
+  if (!node)
+    return "(missing)";
+  std::ostringstream os;
+  node->visit([&](auto&& v) { os << v; });
+  std::string s = os.str();
+  for (auto& c : s)
+    if (c == '\n')
+      c = ' ';
+  if (s.size() > 60)
+    s = s.substr(0, 57) + "...";
+  return s;
+}
+
+toml::table parse_toml_file(const std::string& file)
+{
+  if (!std::filesystem::exists(file))
+    throw InputError(fmt::format("{}: file does not exist", file));
+  try
+  {
+    return toml::parse_file(file);
+  }
+  catch (const toml::parse_error& e)
+  {
+    throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", file, e.source().begin.line,
+                                 e.source().begin.column, e.description()));
+  }
+}
+
+TableReader::TableReader(const toml::table& table, std::string file, std::string path)
+    : table_(&table), file_(std::move(file)), path_(std::move(path))
+{
+}
+
+std::string TableReader::key_path(std::string_view key) const
+{
+  return path_.empty() ? std::string(key) : fmt::format("{}.{}", path_, key);
+}
+
+void TableReader::fail(std::string_view key, std::string_view message) const
+{
+  const toml::node* n = table_->get(key);
+  if (n)
+    throw InputError(fmt::format("{}: {} = {}: {}", location(file_, n), key_path(key),
+                                 value_text(n), message));
+  throw InputError(fmt::format("{}: {}: {}", location(file_, table_), key_path(key), message));
+}
+
+void TableReader::fail_table(std::string_view message) const
+{
+  throw InputError(fmt::format("{}: {}: {}", location(file_, table_),
+                               path_.empty() ? "(top level)" : path_, message));
+}
+
+bool TableReader::has(std::string_view key) const { return table_->contains(key); }
+
+const toml::node* TableReader::node(std::string_view key) const
+{
+  read_.emplace(key);
+  return table_->get(key);
+}
+
+void TableReader::accept(std::string_view key) const { read_.emplace(key); }
+
+double TableReader::number(std::string_view key) const
+{
+  const toml::node* n = node(key);
+  if (!n)
+    fail(key, "required key is missing");
+  double v = 0;
+  if (auto f = n->as_floating_point())
+    v = f->get();
+  else if (auto i = n->as_integer())
+    v = static_cast<double>(i->get());
+  else
+    fail(key, "must be a number");
+  if (!std::isfinite(v))
+    fail(key, "must be a finite number");
+  return v;
+}
+
+double TableReader::number(std::string_view key, double fallback) const
+{
+  return has(key) ? number(key) : (accept(key), fallback);
+}
+
+double TableReader::positive(std::string_view key) const
+{
+  const double v = number(key);
+  if (!(v > 0))
+    fail(key, "must be positive");
+  return v;
+}
+
+double TableReader::positive(std::string_view key, double fallback) const
+{
+  return has(key) ? positive(key) : (accept(key), fallback);
+}
+
+long TableReader::integer(std::string_view key, long fallback) const
+{
+  const toml::node* n = node(key);
+  if (!n)
+    return fallback;
+  auto i = n->as_integer();
+  if (!i)
+    fail(key, "must be an integer");
+  return static_cast<long>(i->get());
+}
+
+bool TableReader::boolean(std::string_view key, bool fallback) const
+{
+  const toml::node* n = node(key);
+  if (!n)
+    return fallback;
+  auto b = n->as_boolean();
+  if (!b)
+    fail(key, "must be true or false");
+  return b->get();
+}
+
+std::string TableReader::string(std::string_view key) const
+{
+  const toml::node* n = node(key);
+  if (!n)
+    fail(key, "required key is missing");
+  auto s = n->as_string();
+  if (!s)
+    fail(key, "must be a string");
+  return s->get();
+}
+
+std::string TableReader::string(std::string_view key, std::string fallback) const
+{
+  return has(key) ? string(key) : (accept(key), fallback);
+}
+
+std::vector<double> TableReader::numbers(std::string_view key, std::size_t length) const
+{
+  const toml::node* n = node(key);
+  if (!n)
+    fail(key, "required key is missing");
+  auto a = n->as_array();
+  if (!a)
+    fail(key, "must be an array of numbers");
+  std::vector<double> out;
+  for (const auto& e : *a)
+  {
+    if (auto f = e.as_floating_point())
+      out.push_back(f->get());
+    else if (auto i = e.as_integer())
+      out.push_back(static_cast<double>(i->get()));
+    else
+      fail(key, "must be an array of numbers");
+    if (!std::isfinite(out.back()))
+      fail(key, "must contain finite numbers only");
+  }
+  if (length > 0 && out.size() != length)
+    fail(key, fmt::format("must have {} entries, has {}", length, out.size()));
+  if (out.empty())
+    fail(key, "must not be empty");
+  return out;
+}
+
+std::vector<std::string> TableReader::strings(std::string_view key) const
+{
+  const toml::node* n = node(key);
+  if (!n)
+    fail(key, "required key is missing");
+  std::vector<std::string> out;
+  if (auto s = n->as_string())
+    return {s->get()};
+  auto a = n->as_array();
+  if (!a)
+    fail(key, "must be a string or an array of strings");
+  for (const auto& e : *a)
+  {
+    auto s = e.as_string();
+    if (!s)
+      fail(key, "must be an array of strings");
+    out.push_back(s->get());
+  }
+  return out;
+}
+
+TableReader TableReader::table(std::string_view key) const
+{
+  const toml::node* n = node(key);
+  if (!n)
+    fail(key, "required table is missing");
+  auto t = n->as_table();
+  if (!t)
+    fail(key, "must be a table");
+  return TableReader(*t, file_, key_path(key));
+}
+
+std::optional<TableReader> TableReader::optional_table(std::string_view key) const
+{
+  if (!has(key))
+  {
+    accept(key);
+    return std::nullopt;
+  }
+  return table(key);
+}
+
+std::vector<TableReader> TableReader::tables(std::string_view key) const
+{
+  const toml::node* n = node(key);
+  std::vector<TableReader> out;
+  if (!n)
+    return out;
+  auto a = n->as_array();
+  if (!a)
+    fail(key, fmt::format("must be an array of tables ([[{}]])", key));
+  for (std::size_t i = 0; i < a->size(); ++i)
+  {
+    auto t = (*a)[i].as_table();
+    if (!t)
+      fail(key, fmt::format("must be an array of tables ([[{}]])", key));
+    out.emplace_back(*t, file_, fmt::format("{}[{}]", key_path(key), i));
+  }
+  return out;
+}
+
+std::vector<std::string> TableReader::keys() const
+{
+  std::vector<std::string> out;
+  for (auto&& [k, v] : *table_)
+  {
+    out.emplace_back(k.str());
+    read_.emplace(k.str());
+  }
+  return out;
+}
+
+void TableReader::finish() const
+{
+  for (auto&& [k, v] : *table_)
+    if (!read_.contains(k.str()))
+      throw InputError(fmt::format("{}: unknown key '{}'", location(file_, &v), key_path(k.str())));
+}
+
+} // namespace fdem::io

@@ -1,0 +1,213 @@
+#include "io/xdmf_writer.h"
+
+#include "io/atomic_file.h"
+
+#include <fmt/format.h>
+#include <hdf5.h>
+
+#include <stdexcept>
+
+namespace fdem::io
+{
+
+namespace
+{
+void check(herr_t status, const std::string& what)
+{
+  if (status < 0)
+    throw std::runtime_error("HDF5: cannot " + what);
+}
+
+/// Create every missing group of an absolute path's parent.
+void ensure_groups(hid_t file, const std::string& path)
+{
+  std::size_t pos = 1;
+  while ((pos = path.find('/', pos)) != std::string::npos)
+  {
+    const std::string g = path.substr(0, pos);
+    if (H5Lexists(file, g.c_str(), H5P_DEFAULT) <= 0)
+    {
+      hid_t id = H5Gcreate2(file, g.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      if (id < 0)
+        throw std::runtime_error("HDF5: cannot create group " + g);
+      H5Gclose(id);
+    }
+    ++pos;
+  }
+}
+} // namespace
+
+XdmfWriter::XdmfWriter(const std::filesystem::path& dir, const std::string& stem)
+    : dir_(dir), h5_(dir / (stem + ".h5")), xdmf_(dir / (stem + ".xdmf")), stem_(stem)
+{
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); // errors are reported by exceptions
+  std::filesystem::remove(h5_);
+  std::filesystem::remove(xdmf_);
+  const auto part = part_path(h5_);
+  file_ = H5Fcreate(part.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (file_ < 0)
+    throw std::runtime_error(fmt::format("{}: cannot create HDF5 file", part.string()));
+}
+
+XdmfWriter::~XdmfWriter()
+{
+  if (file_ >= 0)
+    H5Fclose(file_); // not finalized: only the .part file remains
+}
+
+void XdmfWriter::write_dataset(const std::string& path, const double* data, std::size_t rows,
+                               std::size_t cols)
+{
+  ensure_groups(file_, path);
+  const hsize_t dims[2] = {rows, cols};
+  hid_t space = H5Screate_simple(cols > 1 ? 2 : 1, dims, nullptr);
+  hid_t set = H5Dcreate2(file_, path.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT,
+                         H5P_DEFAULT);
+  if (set < 0)
+    throw std::runtime_error("HDF5: cannot create dataset " + path);
+  check(H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + path);
+  H5Dclose(set);
+  H5Sclose(space);
+}
+
+void XdmfWriter::write_dataset(const std::string& path, const std::int32_t* data,
+                               std::size_t rows, std::size_t cols)
+{
+  ensure_groups(file_, path);
+  const hsize_t dims[2] = {rows, cols};
+  hid_t space = H5Screate_simple(cols > 1 ? 2 : 1, dims, nullptr);
+  hid_t set = H5Dcreate2(file_, path.c_str(), H5T_STD_I32LE, space, H5P_DEFAULT, H5P_DEFAULT,
+                         H5P_DEFAULT);
+  if (set < 0)
+    throw std::runtime_error("HDF5: cannot create dataset " + path);
+  check(H5Dwrite(set, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + path);
+  H5Dclose(set);
+  H5Sclose(space);
+}
+
+int XdmfWriter::write_mesh(std::span<const double> x, std::span<const std::int32_t> cells,
+                           std::span<const std::int32_t> part)
+{
+  const int k = static_cast<int>(meshes_.size());
+  const std::size_t nn = x.size() / 2, nc = cells.size() / 3;
+  write_dataset(fmt::format("/mesh/{}/geometry", k), x.data(), nn, 2);
+  write_dataset(fmt::format("/mesh/{}/topology", k), cells.data(), nc, 3);
+  write_dataset(fmt::format("/mesh/{}/part", k), part.data(), nc, 1);
+  meshes_.push_back({nn, nc});
+  return k;
+}
+
+void XdmfWriter::begin_frame(double t, long step, int mesh)
+{
+  frames_.push_back({t, step, mesh, {}});
+  const std::string g = fmt::format("/step/{}", frames_.size() - 1);
+  ensure_groups(file_, g + "/");
+  hid_t grp = H5Gopen2(file_, g.c_str(), H5P_DEFAULT);
+  hid_t scalar = H5Screate(H5S_SCALAR);
+  auto attr = [&](const char* name, hid_t type, hid_t mem, const void* value)
+  {
+    hid_t a = H5Acreate2(grp, name, type, scalar, H5P_DEFAULT, H5P_DEFAULT);
+    check(H5Awrite(a, mem, value), std::string("write attribute ") + name);
+    H5Aclose(a);
+  };
+  const std::int64_t st = step;
+  const std::int32_t me = mesh;
+  attr("time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &t);
+  attr("step", H5T_STD_I64LE, H5T_NATIVE_INT64, &st);
+  attr("mesh", H5T_STD_I32LE, H5T_NATIVE_INT32, &me);
+  H5Sclose(scalar);
+  H5Gclose(grp);
+}
+
+void XdmfWriter::node_vector(const std::string& name, std::span<const double> v2)
+{
+  const std::size_t n = v2.size() / 2;
+  std::vector<double> v3(3 * n, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    v3[3 * i] = v2[2 * i], v3[3 * i + 1] = v2[2 * i + 1];
+  write_dataset(fmt::format("/step/{}/{}", frames_.size() - 1, name), v3.data(), n, 3);
+  frames_.back().attributes.push_back({name, "Vector", "Node", n, 3});
+}
+
+void XdmfWriter::cell_tensor(const std::string& name, std::span<const double> t3)
+{
+  const std::size_t n = t3.size() / 3;
+  std::vector<double> t6(6 * n, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    t6[6 * i] = t3[3 * i];
+    t6[6 * i + 1] = t3[3 * i + 1];
+    t6[6 * i + 3] = t3[3 * i + 2];
+  }
+  write_dataset(fmt::format("/step/{}/{}", frames_.size() - 1, name), t6.data(), n, 6);
+  frames_.back().attributes.push_back({name, "Tensor6", "Cell", n, 6});
+}
+
+void XdmfWriter::cell_scalar(const std::string& name, std::span<const double> s)
+{
+  write_dataset(fmt::format("/step/{}/{}", frames_.size() - 1, name), s.data(), s.size(), 1);
+  frames_.back().attributes.push_back({name, "Scalar", "Cell", s.size(), 1});
+}
+
+void XdmfWriter::end_frame()
+{
+  check(H5Fflush(file_, H5F_SCOPE_GLOBAL), "flush " + h5_.string());
+}
+
+std::string XdmfWriter::xdmf_text() const
+{
+  const std::string h5 = h5_.filename().string();
+  std::string s = "<?xml version=\"1.0\"?>\n"
+                  "<Xdmf Version=\"3.0\" xmlns:xi=\"http://www.w3.org/2001/XInclude\">\n"
+                  "  <Domain>\n"
+                  "    <Grid Name=\"fdem\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (std::size_t i = 0; i < frames_.size(); ++i)
+  {
+    const auto& f = frames_[i];
+    const auto& m = meshes_[f.mesh];
+    s += fmt::format("      <Grid Name=\"step_{}\" GridType=\"Uniform\">\n", f.step);
+    s += fmt::format("        <Time Value=\"{:.17g}\"/>\n", f.t);
+    s += fmt::format("        <Topology TopologyType=\"Triangle\" NumberOfElements=\"{}\" "
+                     "NodesPerElement=\"3\">\n"
+                     "          <DataItem Dimensions=\"{} 3\" NumberType=\"Int\" Precision=\"4\" "
+                     "Format=\"HDF\">{}:/mesh/{}/topology</DataItem>\n"
+                     "        </Topology>\n",
+                     m.cells, m.cells, h5, f.mesh);
+    s += fmt::format("        <Geometry GeometryType=\"XY\">\n"
+                     "          <DataItem Dimensions=\"{} 2\" NumberType=\"Float\" "
+                     "Precision=\"8\" Format=\"HDF\">{}:/mesh/{}/geometry</DataItem>\n"
+                     "        </Geometry>\n",
+                     m.nodes, h5, f.mesh);
+    s += fmt::format("        <Attribute Name=\"part\" AttributeType=\"Scalar\" Center=\"Cell\">\n"
+                     "          <DataItem Dimensions=\"{}\" NumberType=\"Int\" Precision=\"4\" "
+                     "Format=\"HDF\">{}:/mesh/{}/part</DataItem>\n"
+                     "        </Attribute>\n",
+                     m.cells, h5, f.mesh);
+    for (const auto& a : f.attributes)
+    {
+      const std::string dims = a.cols > 1 ? fmt::format("{} {}", a.rows, a.cols)
+                                          : fmt::format("{}", a.rows);
+      s += fmt::format("        <Attribute Name=\"{}\" AttributeType=\"{}\" Center=\"{}\">\n"
+                       "          <DataItem Dimensions=\"{}\" NumberType=\"Float\" "
+                       "Precision=\"8\" Format=\"HDF\">{}:/step/{}/{}</DataItem>\n"
+                       "        </Attribute>\n",
+                       a.name, a.type, a.center, dims, h5, i, a.name);
+    }
+    s += "      </Grid>\n";
+  }
+  s += "    </Grid>\n  </Domain>\n</Xdmf>\n";
+  return s;
+}
+
+void XdmfWriter::finalize()
+{
+  if (finalized_)
+    return;
+  check(H5Fclose(file_), "close " + h5_.string());
+  file_ = -1;
+  std::filesystem::rename(part_path(h5_), h5_);
+  write_file_atomic(xdmf_, xdmf_text());
+  finalized_ = true;
+}
+
+} // namespace fdem::io

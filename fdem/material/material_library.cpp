@@ -1,0 +1,95 @@
+#include "material/material_library.h"
+
+#include "core/error.h"
+
+#include <fmt/format.h>
+
+#include <cstdlib>
+
+#ifndef FDEM_DATA_DIR
+#error "FDEM_DATA_DIR must be defined by the build"
+#endif
+
+namespace fdem::material
+{
+
+ElasticMaterial parse_material(const io::TableReader& t, const std::string& name)
+{
+  ElasticMaterial m;
+  m.name = name;
+  m.source = t.string("source", "");
+  const std::string type = t.string("type");
+  m.rho = t.positive("rho");
+  if (type == "isotropic")
+  {
+    const double E = t.positive("E");
+    const double nu = t.number("nu");
+    if (!(nu > -1.0 && nu < 0.5))
+      t.fail("nu", "Poisson's ratio of an isotropic material must lie in (-1, 0.5)");
+    m.E1 = m.E2 = m.E3 = E;
+    m.nu12 = m.nu13 = m.nu23 = nu;
+    m.G12 = m.G13 = m.G23 = E / (2 * (1 + nu));
+  }
+  else if (type == "orthotropic")
+  {
+    m.orthotropic = true;
+    m.E1 = t.positive("E11");
+    m.E2 = t.positive("E22");
+    m.G12 = t.positive("G12");
+    m.nu12 = t.number("nu12");
+    // Transversely isotropic defaults for the out-of-plane constants.
+    m.E3 = t.positive("E33", m.E2);
+    m.G13 = t.positive("G13", m.G12);
+    m.nu13 = t.number("nu13", m.nu12);
+    m.nu23 = t.number("nu23", m.nu12);
+    m.G23 = t.positive("G23", m.E2 / (2 * (1 + m.nu23)));
+    const double nu21 = m.nu12 * m.E2 / m.E1;
+    if (!(1 - m.nu12 * nu21 > 0))
+      t.fail("nu12", fmt::format("stiffness is not positive definite: nu12^2 must be below "
+                                 "E11/E22 = {:g}",
+                                 m.E1 / m.E2));
+    if (auto why = positive_definiteness_problem(m); !why.empty())
+      t.fail_table(fmt::format("material '{}': stiffness is not positive definite: {}", name, why));
+  }
+  else
+    t.fail("type", "must be \"isotropic\" or \"orthotropic\"");
+
+  if (auto s = t.optional_table("strength"))
+  {
+    auto& st = m.strength;
+    st.Xt = s->positive("Xt", 0);
+    st.Xc = s->positive("Xc", 0);
+    st.Yt = s->positive("Yt", 0);
+    st.Yc = s->positive("Yc", 0);
+    st.Zt = s->positive("Zt", st.Yt);
+    st.Zc = s->positive("Zc", st.Yc);
+    st.S12 = s->positive("S12", 0);
+    st.S13 = s->positive("S13", st.S12);
+    st.S23 = s->positive("S23", 0);
+    s->finish();
+  }
+  t.finish();
+  return m;
+}
+
+MaterialLibrary read_material_library(const std::filesystem::path& file)
+{
+  const std::string f = file.string();
+  const toml::table root = io::parse_toml_file(f);
+  io::TableReader top(root, f, "");
+  MaterialLibrary lib;
+  for (const auto& name : top.keys())
+  {
+    lib.emplace(name, parse_material(top.table(name), name));
+  }
+  return lib;
+}
+
+std::filesystem::path default_library_path()
+{
+  if (const char* env = std::getenv("FDEM_MATERIAL_LIBRARY"))
+    return env;
+  return std::filesystem::path(FDEM_DATA_DIR) / "materials.toml";
+}
+
+} // namespace fdem::material

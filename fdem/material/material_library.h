@@ -1,0 +1,28 @@
+#pragma once
+/// Named materials read from TOML: the bundled library (paper Tables 1, 2)
+/// and materials defined in a model file.
+
+#include "io/toml_reader.h"
+#include "material/elastic_material.h"
+
+#include <filesystem>
+#include <map>
+#include <string>
+
+namespace fdem::material
+{
+
+/// Materials by name.
+using MaterialLibrary = std::map<std::string, ElasticMaterial>;
+
+/// Parse one material table (keys in docs/model-file.md). Every constant is
+/// checked: positive moduli and density, a positive definite stiffness.
+ElasticMaterial parse_material(const io::TableReader& t, const std::string& name);
+
+/// Read a library file whose top-level tables are materials.
+MaterialLibrary read_material_library(const std::filesystem::path& file);
+
+/// The bundled library (fdem/data/materials.toml).
+std::filesystem::path default_library_path();
+
+} // namespace fdem::material

@@ -1,0 +1,88 @@
+#pragma once
+/// A model resolved to mesh indices: what the solver needs, nothing of the
+/// file it came from except names for messages and output.
+
+#include "element/tri3_plane_stress.h"
+#include "mesh/mesh.h"
+#include "model/time_function.h"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace fdem::model
+{
+
+/// f_ext[dof](t) = value * functions[function](t)
+struct DofLoad
+{
+  std::int32_t dof = 0;
+  double value = 0;
+  std::int32_t function = 0;
+};
+
+enum class ConstraintKind : std::uint8_t
+{
+  fixed,        ///< u = 0 (also symmetry planes: the normal component)
+  velocity,     ///< v = value * f(t)
+  displacement  ///< u = value * f(t)
+};
+
+struct DofConstraint
+{
+  std::int32_t dof = 0;
+  ConstraintKind kind = ConstraintKind::fixed;
+  double value = 0;
+  std::int32_t function = 0;
+  std::string origin; ///< "boundary[i] (group)" for messages
+};
+
+/// A named point whose nearest node is recorded.
+struct Probe
+{
+  std::string name;
+  std::int32_t node = 0;
+  double x = 0, y = 0;  ///< requested position
+  double distance = 0;  ///< from the requested position to the node
+};
+
+struct TimeSettings
+{
+  double end = 0;                ///< end time, s
+  double dt = 0;                 ///< user time step, 0: automatic
+  double safety_factor = 0.9;    ///< automatic dt = safety_factor * stable limit
+  bool check_stability = true;   ///< refuse a user dt above the stable limit
+  long max_steps = 0;            ///< 0: no limit
+};
+
+struct OutputSettings
+{
+  double field_interval = 0;   ///< s between XDMF frames (0: first and last only)
+  double history_interval = 0; ///< s between history/energy rows (0: every step)
+  std::vector<std::string> fields = {"displacement", "velocity", "stress", "strain"};
+};
+
+struct CheckSettings
+{
+  double abort_energy_error = 0.5; ///< energy_error that counts as a blow-up
+};
+
+struct Model
+{
+  std::string file;  ///< model file, for messages
+  std::string title;
+  mesh::Mesh mesh;   ///< reordered for locality
+  std::vector<element::Section> sections;
+  std::vector<std::int32_t> section_of_cell;
+  std::vector<TimeFunction> functions; ///< functions[0] is the constant 1
+  std::vector<DofLoad> loads;
+  std::vector<DofConstraint> constraints;
+  std::vector<double> initial_velocity; ///< 2 per node
+  std::vector<Probe> probes;
+  TimeSettings time;
+  OutputSettings output;
+  CheckSettings checks;
+  double mass_damping = 0; ///< alpha of f_damp = -alpha M v, 1/s
+};
+
+} // namespace fdem::model

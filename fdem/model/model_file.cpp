@@ -1,0 +1,465 @@
+#include "model/model_file.h"
+
+#include "core/error.h"
+#include "io/toml_reader.h"
+#include "material/material_library.h"
+#include "mesh/gmsh_reader.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+namespace fdem::model
+{
+
+namespace
+{
+
+using io::TableReader;
+
+int component_index(const TableReader& t, std::string_view key, const std::string& c)
+{
+  if (c == "x")
+    return 0;
+  if (c == "y")
+    return 1;
+  t.fail(key, "components are \"x\" or \"y\"");
+}
+
+/// The function named (or given inline) under `key`, as an index into
+/// model.functions; 0 (constant 1) when absent.
+std::int32_t function_ref(const TableReader& t,
+                          const std::map<std::string, std::int32_t>& named)
+{
+  const toml::node* n = t.node("function");
+  if (!n)
+    return 0;
+  if (auto s = n->as_string())
+  {
+    auto it = named.find(s->get());
+    if (it == named.end())
+      t.fail("function", "no such function in [functions]");
+    return it->second;
+  }
+  t.fail("function", "must name a table of [functions]");
+}
+
+TimeFunction parse_function(const TableReader& t, const std::string& name)
+{
+  auto times = t.numbers("t");
+  auto values = t.numbers("f");
+  if (times.size() != values.size())
+    t.fail("f", fmt::format("must have as many entries as t ({})", times.size()));
+  for (std::size_t i = 1; i < times.size(); ++i)
+    if (!(times[i] > times[i - 1]))
+      t.fail("t", "times must be strictly increasing");
+  t.finish();
+  return TimeFunction(name, std::move(times), std::move(values));
+}
+
+const mesh::PhysicalGroup& group_ref(const TableReader& t, const Model& model,
+                                     std::string_view key = "group")
+{
+  const std::string name = t.string(key);
+  const auto* g = model.mesh.find_group(name);
+  if (!g)
+  {
+    std::string known;
+    for (const auto& gg : model.mesh.groups)
+      known += (known.empty() ? "" : ", ") + gg.name;
+    t.fail(key, fmt::format("mesh {} has no physical group of that name (it has: {})",
+                            model.mesh.source, known.empty() ? "none" : known));
+  }
+  return *g;
+}
+
+std::int32_t nearest_node(const mesh::Mesh& m, double x, double y, double& dist)
+{
+  std::int32_t best = -1;
+  double bd = std::numeric_limits<double>::max();
+  for (std::int32_t n = 0; n < m.num_nodes(); ++n)
+  {
+    const double d = std::hypot(m.x[2 * n] - x, m.x[2 * n + 1] - y);
+    if (d < bd)
+      bd = d, best = n;
+  }
+  dist = bd;
+  return best;
+}
+
+/// Characteristic mesh size, for geometric tolerances.
+double mesh_extent(const mesh::Mesh& m)
+{
+  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  for (std::int32_t n = 0; n < m.num_nodes(); ++n)
+    for (int d = 0; d < 2; ++d)
+      lo[d] = std::min(lo[d], m.x[2 * n + d]), hi[d] = std::max(hi[d], m.x[2 * n + d]);
+  return std::max(hi[0] - lo[0], hi[1] - lo[1]);
+}
+
+class ConstraintSet
+{
+public:
+  void add(const TableReader& t, DofConstraint c)
+  {
+    auto [it, inserted] = index_.try_emplace(c.dof, list_.size());
+    if (inserted)
+    {
+      list_.push_back(std::move(c));
+      return;
+    }
+    const DofConstraint& o = list_[it->second];
+    if (o.kind != c.kind || o.value != c.value || o.function != c.function)
+      t.fail_table(fmt::format("node {} component {} is constrained differently by {} and {}",
+                               c.dof / 2, c.dof % 2 == 0 ? "x" : "y", o.origin, c.origin));
+  }
+  std::vector<DofConstraint> take() { return std::move(list_); }
+
+private:
+  std::map<std::int32_t, std::size_t> index_;
+  std::vector<DofConstraint> list_;
+};
+
+} // namespace
+
+Model read_model(const std::filesystem::path& path)
+{
+  const std::string file = path.string();
+  const toml::table root = io::parse_toml_file(file);
+  const TableReader top(root, file, "");
+  const auto dir = path.parent_path();
+  auto resolve = [&](const std::string& p)
+  { return std::filesystem::path(p).is_absolute() ? std::filesystem::path(p) : dir / p; };
+
+  Model model;
+  model.file = file;
+  model.title = top.string("title", path.stem().string());
+
+  // Mesh
+  {
+    const std::string mesh_file = top.string("mesh");
+    const auto mp = resolve(mesh_file);
+    if (!std::filesystem::exists(mp))
+      top.fail("mesh", fmt::format("mesh file {} does not exist", mp.string()));
+    model.mesh = mesh::read_gmsh(mp);
+    mesh::reorder_for_locality(model.mesh);
+  }
+  const std::int32_t nn = model.mesh.num_nodes();
+  const std::int32_t nc = model.mesh.num_cells();
+
+  // Materials: the library, then the model's own.
+  material::MaterialLibrary lib =
+      material::read_material_library(top.has("material_library")
+                                          ? resolve(top.string("material_library"))
+                                          : material::default_library_path());
+  if (auto mats = top.optional_table("materials"))
+    for (const auto& name : mats->keys())
+      lib[name] = material::parse_material(mats->table(name), name);
+
+  // Functions
+  model.functions.emplace_back();
+  std::map<std::string, std::int32_t> named;
+  if (auto fns = top.optional_table("functions"))
+    for (const auto& name : fns->keys())
+    {
+      named[name] = static_cast<std::int32_t>(model.functions.size());
+      model.functions.push_back(parse_function(fns->table(name), name));
+    }
+
+  // Parts
+  model.section_of_cell.assign(nc, -1);
+  const auto parts = top.tables("parts");
+  if (parts.empty())
+    top.fail("parts", "at least one [[parts]] entry is needed");
+  for (const auto& p : parts)
+  {
+    const auto& g = group_ref(p, model);
+    if (g.dim != 2 || g.cells.empty())
+      p.fail("group", "a part must be a surface physical group with triangles");
+    const std::string mname = p.string("material");
+    auto it = lib.find(mname);
+    if (it == lib.end())
+    {
+      std::string known;
+      for (const auto& [k, v] : lib)
+        known += (known.empty() ? "" : ", ") + k;
+      p.fail("material", fmt::format("unknown material (known: {})", known));
+    }
+    element::Section s;
+    s.name = g.name;
+    s.rho = it->second.rho;
+    s.thickness = p.positive("thickness");
+    const double angle = p.number("angle", 0.0);
+    s.Q = material::rotate(material::plane_stress_stiffness(it->second), angle);
+    p.finish();
+    const auto sid = static_cast<std::int32_t>(model.sections.size());
+    for (auto c : g.cells)
+    {
+      if (model.section_of_cell[c] >= 0)
+        p.fail("group", fmt::format("cell {} already belongs to part '{}'", c,
+                                    model.sections[model.section_of_cell[c]].name));
+      model.section_of_cell[c] = sid;
+    }
+    model.sections.push_back(std::move(s));
+  }
+  for (std::int32_t c = 0; c < nc; ++c)
+    if (model.section_of_cell[c] < 0)
+    {
+      const auto n = model.mesh.cell(c);
+      top.fail("parts", fmt::format("cell {} of {} (near ({:.6g}, {:.6g})) belongs to no part",
+                                    c, model.mesh.source, model.mesh.x[2 * n[0]],
+                                    model.mesh.x[2 * n[0] + 1]));
+    }
+
+  // Boundary conditions
+  const double tol = 1e-9 * mesh_extent(model.mesh);
+  ConstraintSet constraints;
+  const auto bcs = top.tables("boundary");
+  for (std::size_t i = 0; i < bcs.size(); ++i)
+  {
+    const auto& b = bcs[i];
+    const auto& g = group_ref(b, model);
+    const std::string origin = fmt::format("{} ('{}')", b.path(), g.name);
+    const std::string type = b.string("type");
+    if (type == "fixed")
+    {
+      std::vector<std::string> comps = b.has("components") ? b.strings("components")
+                                                           : std::vector<std::string>{"x", "y"};
+      for (const auto& c : comps)
+      {
+        const int k = component_index(b, "components", c);
+        for (auto n : g.nodes)
+          constraints.add(b, {2 * n + k, ConstraintKind::fixed, 0.0, 0, origin});
+      }
+    }
+    else if (type == "symmetry")
+    {
+      // The symmetry line must be normal to a coordinate axis.
+      double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+      for (auto n : g.nodes)
+        for (int d = 0; d < 2; ++d)
+          lo[d] = std::min(lo[d], model.mesh.x[2 * n + d]),
+          hi[d] = std::max(hi[d], model.mesh.x[2 * n + d]);
+      int k = -1;
+      if (hi[0] - lo[0] <= tol)
+        k = 0;
+      else if (hi[1] - lo[1] <= tol)
+        k = 1;
+      else
+        b.fail("group", "a symmetry group must lie on a line x = const or y = const");
+      for (auto n : g.nodes)
+        constraints.add(b, {2 * n + k, ConstraintKind::fixed, 0.0, 0, origin});
+    }
+    else if (type == "velocity" || type == "displacement")
+    {
+      const auto kind =
+          type == "velocity" ? ConstraintKind::velocity : ConstraintKind::displacement;
+      const std::int32_t fn = function_ref(b, named);
+      bool any = false;
+      for (const char* c : {"x", "y"})
+        if (b.has(c))
+        {
+          any = true;
+          const double v = b.number(c);
+          const int k = c[0] == 'x' ? 0 : 1;
+          for (auto n : g.nodes)
+            constraints.add(b, {2 * n + k, kind, v, fn, origin});
+        }
+      if (!any)
+        b.fail_table(fmt::format("a {} condition needs a value for x and/or y", type));
+    }
+    else
+      b.fail("type", "must be \"fixed\", \"symmetry\", \"velocity\" or \"displacement\"");
+    if (g.nodes.empty())
+      b.fail("group", "the group has no nodes");
+    b.finish();
+  }
+  model.constraints = constraints.take();
+
+  // Loads
+  const auto loads = top.tables("loads");
+  for (const auto& l : loads)
+  {
+    const std::string type = l.string("type");
+    const std::int32_t fn = function_ref(l, named);
+    if (type == "point")
+    {
+      const auto at = l.numbers("at", 2);
+      const auto force = l.numbers("force", 2);
+      double dist = 0;
+      const std::int32_t n = nearest_node(model.mesh, at[0], at[1], dist);
+      for (int k = 0; k < 2; ++k)
+        if (force[k] != 0)
+          model.loads.push_back({2 * n + k, force[k], fn});
+    }
+    else if (type == "nodal")
+    {
+      const auto& g = group_ref(l, model);
+      const auto force = l.numbers("force", 2);
+      if (g.nodes.empty())
+        l.fail("group", "the group has no nodes");
+      for (auto n : g.nodes)
+        for (int k = 0; k < 2; ++k)
+          if (force[k] != 0)
+            model.loads.push_back({2 * n + k, force[k], fn});
+    }
+    else if (type == "traction")
+    {
+      const auto& g = group_ref(l, model);
+      if (g.facets.empty())
+        l.fail("group", "a traction needs a group of curves (edges)");
+      const auto tr = l.numbers("traction", 2);
+      // Thickness from the cell that owns each edge.
+      std::map<std::pair<std::int32_t, std::int32_t>, std::int32_t> edge_cell;
+      for (std::int32_t c = 0; c < nc; ++c)
+      {
+        const auto cn = model.mesh.cell(c);
+        for (int k = 0; k < 3; ++k)
+        {
+          auto a = cn[k], bnode = cn[(k + 1) % 3];
+          edge_cell[{std::min(a, bnode), std::max(a, bnode)}] = c;
+        }
+      }
+      std::map<std::int32_t, double> fx, fy;
+      for (std::size_t e = 0; e + 1 < g.facets.size(); e += 2)
+      {
+        const auto a = g.facets[e], bnode = g.facets[e + 1];
+        auto it = edge_cell.find({std::min(a, bnode), std::max(a, bnode)});
+        if (it == edge_cell.end())
+          l.fail("group", fmt::format("edge {}-{} is not an edge of any triangle", a, bnode));
+        const double h = model.sections[model.section_of_cell[it->second]].thickness;
+        const double len = std::hypot(model.mesh.x[2 * a] - model.mesh.x[2 * bnode],
+                                      model.mesh.x[2 * a + 1] - model.mesh.x[2 * bnode + 1]);
+        for (auto n : {a, bnode})
+        {
+          fx[n] += 0.5 * len * h * tr[0];
+          fy[n] += 0.5 * len * h * tr[1];
+        }
+      }
+      for (auto [n, v] : fx)
+        if (v != 0)
+          model.loads.push_back({2 * n, v, fn});
+      for (auto [n, v] : fy)
+        if (v != 0)
+          model.loads.push_back({2 * n + 1, v, fn});
+    }
+    else
+      l.fail("type", "must be \"point\", \"nodal\" or \"traction\"");
+    l.finish();
+  }
+
+  // Initial velocities
+  model.initial_velocity.assign(2 * static_cast<std::size_t>(nn), 0.0);
+  for (const auto& iv : top.tables("initial_velocity"))
+  {
+    const auto v = iv.numbers("velocity", 2);
+    std::vector<std::int32_t> nodes;
+    const std::string gname = iv.string("group", "all");
+    if (gname == "all")
+    {
+      nodes.resize(nn);
+      for (std::int32_t n = 0; n < nn; ++n)
+        nodes[n] = n;
+    }
+    else
+      nodes = group_ref(iv, model).nodes;
+    // Optional profile: a piecewise-linear multiplier along x or y.
+    int along = -1;
+    TimeFunction profile;
+    if (auto pr = iv.optional_table("profile"))
+    {
+      const std::string a = pr->string("along");
+      along = component_index(*pr, "along", a);
+      auto xs = pr->numbers("coordinate");
+      auto fs = pr->numbers("factor");
+      if (xs.size() != fs.size())
+        pr->fail("factor", "must have as many entries as coordinate");
+      for (std::size_t i = 1; i < xs.size(); ++i)
+        if (!(xs[i] > xs[i - 1]))
+          pr->fail("coordinate", "must be strictly increasing");
+      pr->finish();
+      profile = TimeFunction("profile", std::move(xs), std::move(fs));
+    }
+    for (auto n : nodes)
+    {
+      const double s = along >= 0 ? profile(model.mesh.x[2 * n + along]) : 1.0;
+      model.initial_velocity[2 * n] = s * v[0];
+      model.initial_velocity[2 * n + 1] = s * v[1];
+    }
+    iv.finish();
+  }
+
+  // Probes
+  for (const auto& p : top.tables("probes"))
+  {
+    Probe pr;
+    pr.name = p.string("name");
+    if (pr.name.empty() || pr.name.find_first_of(", \"") != std::string::npos)
+      p.fail("name", "probe names must be non-empty without commas, spaces or quotes");
+    for (const auto& o : model.probes)
+      if (o.name == pr.name)
+        p.fail("name", "two probes have this name");
+    const auto at = p.numbers("at", 2);
+    pr.x = at[0];
+    pr.y = at[1];
+    pr.node = nearest_node(model.mesh, at[0], at[1], pr.distance);
+    p.finish();
+    model.probes.push_back(std::move(pr));
+  }
+
+  // Time
+  {
+    const auto t = top.table("time");
+    model.time.end = t.positive("end");
+    model.time.dt = t.positive("dt", 0.0);
+    model.time.safety_factor = t.number("safety_factor", 0.9);
+    if (!(model.time.safety_factor > 0 && model.time.safety_factor <= 1))
+      t.fail("safety_factor", "must lie in (0, 1]");
+    model.time.check_stability = t.boolean("check_stability", true);
+    model.time.max_steps = t.integer("max_steps", 0);
+    if (model.time.max_steps < 0)
+      t.fail("max_steps", "must be >= 0");
+    t.finish();
+  }
+
+  // Output
+  if (auto o = top.optional_table("output"))
+  {
+    model.output.field_interval = o->number("field_interval", 0.0);
+    if (model.output.field_interval < 0)
+      o->fail("field_interval", "must be >= 0");
+    model.output.history_interval = o->number("history_interval", 0.0);
+    if (model.output.history_interval < 0)
+      o->fail("history_interval", "must be >= 0");
+    if (o->has("fields"))
+    {
+      model.output.fields = o->strings("fields");
+      for (const auto& f : model.output.fields)
+        if (f != "displacement" && f != "velocity" && f != "stress" && f != "strain")
+          o->fail("fields", fmt::format("unknown field '{}' (known: displacement, velocity, "
+                                        "stress, strain)",
+                                        f));
+    }
+    o->finish();
+  }
+
+  if (auto d = top.optional_table("damping"))
+  {
+    model.mass_damping = d->number("mass_proportional", 0.0);
+    if (model.mass_damping < 0)
+      d->fail("mass_proportional", "must be >= 0");
+    d->finish();
+  }
+  if (auto c = top.optional_table("checks"))
+  {
+    model.checks.abort_energy_error = c->positive("abort_energy_error", 0.5);
+    c->finish();
+  }
+  top.finish();
+  return model;
+}
+
+} // namespace fdem::model

@@ -1,0 +1,27 @@
+#include "model/time_function.h"
+
+#include <algorithm>
+
+namespace fdem::model
+{
+
+TimeFunction::TimeFunction(std::string name, std::vector<double> t, std::vector<double> f)
+    : name_(std::move(name)), t_(std::move(t)), f_(std::move(f))
+{
+}
+
+double TimeFunction::operator()(double time) const
+{
+  if (t_.empty())
+    return 1.0;
+  if (time <= t_.front())
+    return f_.front();
+  if (time >= t_.back())
+    return f_.back();
+  const auto it = std::upper_bound(t_.begin(), t_.end(), time);
+  const std::size_t i = static_cast<std::size_t>(it - t_.begin());
+  const double w = (time - t_[i - 1]) / (t_[i] - t_[i - 1]);
+  return (1 - w) * f_[i - 1] + w * f_[i];
+}
+
+} // namespace fdem::model

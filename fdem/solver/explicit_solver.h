@@ -1,0 +1,116 @@
+#pragma once
+/// Central differences with variable time steps and lumped mass, paper
+/// eqs (8)-(13), with the energy audit of every step.
+
+#include "element/tri3_plane_stress.h"
+#include "model/model.h"
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace fdem::solver
+{
+
+/// Energies at the current time station t_n (N mm = mJ).
+struct Energies
+{
+  double kinetic = 0;       ///< 1/2 v_n.M.v_n with v_n from eq (10)
+  double strain = 0;        ///< 1/2 u_n.K.u_n
+  double contact = 0;       ///< penalty energy stored in contacts (later versions)
+  double dissipated = 0;    ///< damping (and later fracture, friction) losses
+  double external_work = 0; ///< work of loads and prescribed motions (trapezoidal in u)
+  double initial = 0;       ///< E0 = kinetic + strain at t = 0
+  double peak = 0;          ///< largest kinetic + strain so far
+
+  /// |K + S + C + D - W - E0| / max(W + E0, peak K + S, tiny)
+  double error() const;
+};
+
+class ExplicitSolver
+{
+public:
+  /// Build the element set, lumped mass and stable step of `model`.
+  /// Throws InputError for an inverted element or, when the model asks for
+  /// a time step, one above the stable limit.
+  explicit ExplicitSolver(const model::Model& model, int threads = 1);
+
+  /// Advance from t_n to t_{n+1}. The step size is the user's or the
+  /// automatic one, shortened to land on `t_stop` if given.
+  void step(double t_stop = -1);
+
+  long step_count() const { return step_; }
+  double time() const { return t_; }
+  double last_dt() const { return dt_prev_; }
+  double next_dt() const { return dt_; }
+  const element::StableStep& stable_step() const { return stable_; }
+  const Energies& energies() const { return energy_; }
+  int threads() const { return threads_; }
+
+  /// After step(): u_{n+1}, v_{n+1/2} and a_n per dof (2 per node).
+  std::span<const double> displacement() const { return u_; }
+  std::span<const double> velocity() const { return v_; }
+  std::span<const double> acceleration() const { return a_; }
+  std::span<const double> nodal_mass() const { return mass_; }
+  /// The time station t_n that the last step() completed: its energies,
+  /// accelerations a_n, and (reconstructed) u_n and v_n of eq (10).
+  double station_time() const { return station_time_; }
+  long station_step() const { return station_step_; }
+  void displacement_at_station(std::span<double> out) const;
+  void velocity_at_station(std::span<double> out) const;
+  double displacement_at_station(std::size_t dof) const { return u_[dof] - dt_prev_ * v_[dof]; }
+  double velocity_at_station(std::size_t dof) const { return v_[dof] - 0.5 * dtbar_ * a_[dof]; }
+
+  const element::Tri3PlaneStress& elements() const { return elements_; }
+  std::span<const double> coordinates() const { return x_; }
+  std::int32_t num_nodes() const { return static_cast<std::int32_t>(x_.size() / 2); }
+  /// Bumped whenever the mesh (nodes, cells) changes.
+  int mesh_version() const { return mesh_version_; }
+
+  /// Split cell `c` into three triangles around a new node at its centroid.
+  /// The displacement field is unchanged (the new node takes the linear
+  /// interpolant), mass and linear momentum are conserved exactly, the
+  /// stable step is recomputed. The kinetic energy of the velocity
+  /// fluctuation within the cell that lumping redistributes is booked as
+  /// dissipated, so the energy audit stays closed.
+  void split_cell_at_centroid(std::int32_t c);
+
+  /// Total linear momentum sum m v_{n-1/2}.
+  std::array<double, 2> momentum() const;
+  double total_mass() const;
+
+  std::size_t memory_bytes() const;
+
+private:
+  void rebuild_mesh_data();
+  void choose_dt();
+
+  const model::Model& model_;
+  int threads_ = 1;
+  std::vector<double> x_;               ///< reference coordinates, 2 per node
+  std::vector<std::int32_t> cells_;     ///< 3 per cell
+  std::vector<std::int32_t> section_;   ///< per cell
+  element::Tri3PlaneStress elements_;
+  element::StableStep stable_;
+  int mesh_version_ = 0;
+
+  // State (flat, per dof)
+  std::vector<double> u_, v_, a_, f_;
+  std::vector<double> mass_, minv_; ///< per dof; minv = 0 on constrained dofs
+  std::vector<double> load_prev_;   ///< F_{n-1} of each load entry
+  std::vector<double> react_prev_;  ///< reaction F_{n-1} of each constraint
+  std::vector<double> slots_;       ///< per-thread partial sums (2 per thread)
+
+  long step_ = 0;
+  double t_ = 0;
+  double dt_ = 0;      ///< dt_n to be taken next
+  double dt_prev_ = 0; ///< dt_{n-1}
+  double dt_user_ = 0;
+  double dtbar_ = 0;   ///< dtbar_n of the last step
+  double station_time_ = 0;
+  long station_step_ = 0;
+  Energies energy_;
+};
+
+} // namespace fdem::solver
