@@ -1,1 +1,25 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+# fdem_add_gtest(NAME src... LABELS l... [WORKING_DIRECTORY dir])
+# One GoogleTest program; its tests are registered individually with ctest.
+# Tests labelled "long" are left out of the default suite (ctest -LE long).
+function(fdem_add_gtest name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE fdem::fdem GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    FDEM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    FDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    FDEM_BINARY="$<TARGET_FILE:fdem_cli>")
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 600)
+  endif()
+  gtest_discover_tests(${name}
+    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
+    DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(unit)
+add_subdirectory(verification)
+add_subdirectory(cli)
