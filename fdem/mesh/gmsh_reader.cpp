@@ -119,11 +119,38 @@ Mesh read_gmsh(const std::filesystem::path& path)
   std::vector<std::size_t> node_tags;
   std::vector<double> coord, param;
   gmsh::model::mesh::getNodes(node_tags, coord, param, -1, -1, false, false);
+  // Triangles surface by surface. A surface whose triangles are mostly
+  // clockwise was drawn with a reversed orientation: all its triangles are
+  // flipped. A clockwise triangle among counter-clockwise ones is tangled and
+  // left for the element set to refuse with its number and position.
   std::vector<std::size_t> elem_tags, elem_nodes;
-  gmsh::model::mesh::getElementsByType(gmsh_triangle3, elem_tags, elem_nodes);
-  if (elem_tags.empty())
-    throw InputError(fmt::format("{}: the mesh has no triangles", file));
-
+  {
+    std::unordered_map<std::size_t, std::size_t> pos;
+    pos.reserve(node_tags.size());
+    for (std::size_t i = 0; i < node_tags.size(); ++i)
+      pos[node_tags[i]] = i;
+    gmsh::vectorpair surfaces;
+    gmsh::model::getEntities(surfaces, 2);
+    for (auto [dim, tag] : surfaces)
+    {
+      std::vector<std::size_t> et, en;
+      gmsh::model::mesh::getElementsByType(gmsh_triangle3, et, en, tag);
+      long cw = 0;
+      for (std::size_t e = 0; e < et.size(); ++e)
+      {
+        const double* p0 = &coord[3 * pos.at(en[3 * e])];
+        const double* p1 = &coord[3 * pos.at(en[3 * e + 1])];
+        const double* p2 = &coord[3 * pos.at(en[3 * e + 2])];
+        const double a = (p1[0] - p0[0]) * (p2[1] - p0[1]) - (p2[0] - p0[0]) * (p1[1] - p0[1]);
+        cw += a < 0 ? 1 : 0;
+      }
+      if (2 * cw > static_cast<long>(et.size()))
+        for (std::size_t e = 0; e < et.size(); ++e)
+          std::swap(en[3 * e + 1], en[3 * e + 2]);
+      elem_tags.insert(elem_tags.end(), et.begin(), et.end());
+      elem_nodes.insert(elem_nodes.end(), en.begin(), en.end());
+    }
+  }
   // Keep only nodes used by triangles, in gmsh's order.
   std::unordered_map<std::size_t, std::int32_t> tag_to_index;
   std::unordered_map<std::size_t, std::size_t> tag_to_pos;
