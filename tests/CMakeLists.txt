@@ -9,7 +9,7 @@ function(fdem_add_gtest name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE fdem::fdem GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
-    FDEM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    FDEM_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
     FDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     FDEM_BINARY="$<TARGET_FILE:fdem_cli>")
   if(NOT ARG_TIMEOUT)

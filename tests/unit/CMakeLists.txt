@@ -1,1 +1,2 @@
-# tests/unit
+fdem_add_gtest(test_unit_material SOURCES test_material.cpp LABELS unit)
+fdem_add_gtest(test_unit_solver SOURCES test_solver.cpp LABELS unit)

@@ -1,0 +1,90 @@
+#pragma once
+/// Building small models in code for unit tests (no files involved).
+
+#include "material/elastic_material.h"
+#include "mesh/mesh.h"
+#include "model/model.h"
+
+#include <cstdint>
+
+namespace fdem::test
+{
+
+inline material::ElasticMaterial isotropic(double E, double nu, double rho)
+{
+  material::ElasticMaterial m;
+  m.name = "iso";
+  m.E1 = m.E2 = m.E3 = E;
+  m.nu12 = m.nu13 = m.nu23 = nu;
+  m.G12 = m.G13 = m.G23 = E / (2 * (1 + nu));
+  m.rho = rho;
+  return m;
+}
+
+inline material::ElasticMaterial t300()
+{
+  material::ElasticMaterial m;
+  m.name = "T300";
+  m.orthotropic = true;
+  m.E1 = 146800;
+  m.E2 = m.E3 = 11400;
+  m.G12 = m.G13 = 6184;
+  m.G23 = 4380;
+  m.nu12 = m.nu13 = m.nu23 = 0.3;
+  m.rho = 1.55e-9;
+  return m;
+}
+
+/// A model on a given mesh, one section, no loads or constraints.
+inline model::Model model_on(mesh::Mesh mesh, const material::ElasticMaterial& mat,
+                             double angle = 0, double thickness = 1)
+{
+  model::Model m;
+  m.file = "test";
+  m.mesh = std::move(mesh);
+  mesh::reorder_for_locality(m.mesh);
+  element::Section s;
+  s.name = "domain";
+  s.Q = material::rotate(material::plane_stress_stiffness(mat), angle);
+  s.rho = mat.rho;
+  s.thickness = thickness;
+  m.sections = {s};
+  m.section_of_cell.assign(m.mesh.num_cells(), 0);
+  m.functions = {model::TimeFunction()};
+  m.initial_velocity.assign(m.mesh.x.size(), 0.0);
+  m.time.end = 1.0;
+  return m;
+}
+
+/// Perturb interior nodes of a structured rectangle mesh so that it is irregular.
+inline void perturb_interior(mesh::Mesh& m, double amplitude, unsigned seed = 1)
+{
+  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  for (std::int32_t n = 0; n < m.num_nodes(); ++n)
+    for (int d = 0; d < 2; ++d)
+      lo[d] = std::min(lo[d], m.x[2 * n + d]), hi[d] = std::max(hi[d], m.x[2 * n + d]);
+  unsigned s = seed;
+  auto rnd = [&s]
+  {
+    s = s * 1664525u + 1013904223u;
+    return static_cast<double>(s >> 8) / static_cast<double>(1u << 24) - 0.5;
+  };
+  for (std::int32_t n = 0; n < m.num_nodes(); ++n)
+  {
+    const double x = m.x[2 * n], y = m.x[2 * n + 1];
+    const double tol = 1e-12 * (hi[0] - lo[0]);
+    if (x - lo[0] > tol && hi[0] - x > tol && y - lo[1] > tol && hi[1] - y > tol)
+    {
+      m.x[2 * n] += amplitude * rnd();
+      m.x[2 * n + 1] += amplitude * rnd();
+    }
+  }
+}
+
+inline void fix_group(model::Model& m, const char* group, int component)
+{
+  for (auto n : m.mesh.find_group(group)->nodes)
+    m.constraints.push_back({2 * n + component, model::ConstraintKind::fixed, 0.0, 0, group});
+}
+
+} // namespace fdem::test
