@@ -33,5 +33,5 @@ build_type=${FDEM_BUILD_TYPE:-Release}
 if [[ ! -f "$build_dir/build.ninja" ]]; then
   cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE="$build_type" >/dev/null
 fi
-cmake --build "$build_dir" -j2 | grep -vE '^\[[0-9]+/[0-9]+\] (Building|Linking)' || true
+cmake --build "$build_dir" -j2
 test -x "$build_dir/bin/fdem"

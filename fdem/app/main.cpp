@@ -22,7 +22,10 @@
 
 namespace
 {
-int code(fdem::ExitCode c) { return static_cast<int>(c); }
+int code(fdem::ExitCode c)
+{
+  return static_cast<int>(c);
+}
 
 void print_model_summary(const fdem::model::Model& m, const fdem::solver::ExplicitSolver& s)
 {
@@ -73,7 +76,8 @@ int main(int argc, char** argv)
   {
     if (*mats)
     {
-      const auto lib = fdem::material::read_material_library(fdem::material::default_library_path());
+      const auto lib =
+          fdem::material::read_material_library(fdem::material::default_library_path());
       for (const auto& [name, m] : lib)
         std::printf("%-16s %-11s E11 %9.6g  E22 %9.6g  G12 %8.6g  nu12 %5.3g  rho %.4g  (%s)\n",
                     name.c_str(), m.orthotropic ? "orthotropic" : "isotropic", m.E1, m.E2, m.G12,
@@ -111,8 +115,8 @@ int main(int argc, char** argv)
       std::fprintf(stderr,
                    "done: %ld steps in %.2f s (%.3g element-updates/s), final energy error "
                    "%.2e; results in %s\n",
-                   sum.steps, sum.wall_time, sum.element_updates_per_second,
-                   sum.final_energy_error, out_dir.c_str());
+                   sum.steps, sum.wall_time, sum.element_updates_per_second, sum.final_energy_error,
+                   out_dir.c_str());
     return 0;
   }
   catch (const fdem::InputError& e)

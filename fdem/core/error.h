@@ -31,10 +31,7 @@ public:
 class DivergenceError : public std::runtime_error
 {
 public:
-  DivergenceError(const std::string& what, long step)
-      : std::runtime_error(what), step_(step)
-  {
-  }
+  DivergenceError(const std::string& what, long step) : std::runtime_error(what), step_(step) {}
   long step() const { return step_; }
 
 private:

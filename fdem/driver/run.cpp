@@ -22,7 +22,10 @@ namespace fdem::driver
 namespace
 {
 std::atomic<int> g_signal{0};
-extern "C" void on_signal(int sig) { g_signal.store(sig); }
+extern "C" void on_signal(int sig)
+{
+  g_signal.store(sig);
+}
 
 /// Installs SIGINT/SIGTERM handlers for the duration of a run.
 class SignalGuard
@@ -183,8 +186,8 @@ RunSummary run(const model::Model& model, const RunOptions& options)
 
     // Divergence: a non-finite energy, or an energy error above the limit for
     // several consecutive steps after the start-up transient.
-    const bool finite = std::isfinite(e.kinetic) && std::isfinite(e.strain) &&
-                        std::isfinite(e.external_work);
+    const bool finite =
+        std::isfinite(e.kinetic) && std::isfinite(e.strain) && std::isfinite(e.external_work);
     if (solver.station_step() >= startup_steps && finite)
     {
       sum.max_energy_error = std::max(sum.max_energy_error, err);

@@ -62,8 +62,7 @@ namespace
 template <bool Energy>
 double tri3_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __restrict conn,
                    const double* __restrict geom, const std::int32_t* __restrict sec,
-                   const double* __restrict qtab, const double* __restrict u,
-                   double* __restrict f)
+                   const double* __restrict qtab, const double* __restrict u, double* __restrict f)
 {
   double energy = 0;
   for (std::int32_t e = e0; e < e1; ++e)

@@ -25,11 +25,11 @@ struct Section
 /// Result of the stable time step search.
 struct StableStep
 {
-  double dt = 0;             ///< smallest 2 / omega_max over the elements
-  std::int32_t cell = -1;    ///< element that sets it
-  double wave_speed = 0;     ///< largest plane wave speed of that element's section
-  double length = 0;         ///< dt * wave_speed: the element's effective length
-  double min_altitude = 0;   ///< smallest altitude of that element
+  double dt = 0;           ///< smallest 2 / omega_max over the elements
+  std::int32_t cell = -1;  ///< element that sets it
+  double wave_speed = 0;   ///< largest plane wave speed of that element's section
+  double length = 0;       ///< dt * wave_speed: the element's effective length
+  double min_altitude = 0; ///< smallest altitude of that element
 };
 
 class Tri3PlaneStress

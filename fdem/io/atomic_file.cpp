@@ -21,7 +21,8 @@ namespace
 {
 [[noreturn]] void io_fail(const std::filesystem::path& p, const char* what)
 {
-  throw std::runtime_error(fmt::format("{}: cannot {}: {}", p.string(), what, std::strerror(errno)));
+  throw std::runtime_error(
+      fmt::format("{}: cannot {}: {}", p.string(), what, std::strerror(errno)));
 }
 } // namespace
 

@@ -62,8 +62,8 @@ void TableReader::fail(std::string_view key, std::string_view message) const
 {
   const toml::node* n = table_->get(key);
   if (n)
-    throw InputError(fmt::format("{}: {} = {}: {}", location(file_, n), key_path(key),
-                                 value_text(n), message));
+    throw InputError(
+        fmt::format("{}: {} = {}: {}", location(file_, n), key_path(key), value_text(n), message));
   throw InputError(fmt::format("{}: {}: {}", location(file_, table_), key_path(key), message));
 }
 
@@ -73,7 +73,10 @@ void TableReader::fail_table(std::string_view message) const
                                path_.empty() ? "(top level)" : path_, message));
 }
 
-bool TableReader::has(std::string_view key) const { return table_->contains(key); }
+bool TableReader::has(std::string_view key) const
+{
+  return table_->contains(key);
+}
 
 const toml::node* TableReader::node(std::string_view key) const
 {
@@ -81,7 +84,10 @@ const toml::node* TableReader::node(std::string_view key) const
   return table_->get(key);
 }
 
-void TableReader::accept(std::string_view key) const { read_.emplace(key); }
+void TableReader::accept(std::string_view key) const
+{
+  read_.emplace(key);
+}
 
 double TableReader::number(std::string_view key) const
 {

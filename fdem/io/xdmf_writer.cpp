@@ -61,8 +61,8 @@ void XdmfWriter::write_dataset(const std::string& path, const double* data, std:
   ensure_groups(file_, path);
   const hsize_t dims[2] = {rows, cols};
   hid_t space = H5Screate_simple(cols > 1 ? 2 : 1, dims, nullptr);
-  hid_t set = H5Dcreate2(file_, path.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT,
-                         H5P_DEFAULT);
+  hid_t set =
+      H5Dcreate2(file_, path.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   if (set < 0)
     throw std::runtime_error("HDF5: cannot create dataset " + path);
   check(H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + path);
@@ -70,14 +70,14 @@ void XdmfWriter::write_dataset(const std::string& path, const double* data, std:
   H5Sclose(space);
 }
 
-void XdmfWriter::write_dataset(const std::string& path, const std::int32_t* data,
-                               std::size_t rows, std::size_t cols)
+void XdmfWriter::write_dataset(const std::string& path, const std::int32_t* data, std::size_t rows,
+                               std::size_t cols)
 {
   ensure_groups(file_, path);
   const hsize_t dims[2] = {rows, cols};
   hid_t space = H5Screate_simple(cols > 1 ? 2 : 1, dims, nullptr);
-  hid_t set = H5Dcreate2(file_, path.c_str(), H5T_STD_I32LE, space, H5P_DEFAULT, H5P_DEFAULT,
-                         H5P_DEFAULT);
+  hid_t set =
+      H5Dcreate2(file_, path.c_str(), H5T_STD_I32LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   if (set < 0)
     throw std::runtime_error("HDF5: cannot create dataset " + path);
   check(H5Dwrite(set, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + path);
@@ -185,8 +185,8 @@ std::string XdmfWriter::xdmf_text() const
                      m.cells, h5, f.mesh);
     for (const auto& a : f.attributes)
     {
-      const std::string dims = a.cols > 1 ? fmt::format("{} {}", a.rows, a.cols)
-                                          : fmt::format("{}", a.rows);
+      const std::string dims =
+          a.cols > 1 ? fmt::format("{} {}", a.rows, a.cols) : fmt::format("{}", a.rows);
       s += fmt::format("        <Attribute Name=\"{}\" AttributeType=\"{}\" Center=\"{}\">\n"
                        "          <DataItem Dimensions=\"{}\" NumberType=\"Float\" "
                        "Precision=\"8\" Format=\"HDF\">{}:/step/{}/{}</DataItem>\n"

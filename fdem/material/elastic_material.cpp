@@ -13,9 +13,15 @@ Stiffness2D plane_stress_stiffness(const ElasticMaterial& m)
 {
   const double nu21 = m.nu12 * m.E2 / m.E1;
   const double den = 1.0 - m.nu12 * nu21;
-  return {m.E1 / den, m.nu12 * m.E2 / den, 0.0, //
-          m.nu12 * m.E2 / den, m.E2 / den, 0.0, //
-          0.0, 0.0, m.G12};
+  return {m.E1 / den,
+          m.nu12 * m.E2 / den,
+          0.0, //
+          m.nu12 * m.E2 / den,
+          m.E2 / den,
+          0.0, //
+          0.0,
+          0.0,
+          m.G12};
 }
 
 Stiffness2D rotate(const Stiffness2D& q, double angle_deg)
@@ -23,8 +29,8 @@ Stiffness2D rotate(const Stiffness2D& q, double angle_deg)
   const double th = angle_deg * std::numbers::pi / 180.0;
   const double c = std::cos(th), s = std::sin(th);
   // Global engineering strain [exx, eyy, gxy] -> ply axes [e11, e22, g12].
-  const std::array<double, 9> t = {c * c,      s * s,     c * s,     //
-                                   s * s,      c * c,     -c * s,    //
+  const std::array<double, 9> t = {c * c,      s * s,     c * s,  //
+                                   s * s,      c * c,     -c * s, //
                                    -2 * c * s, 2 * c * s, c * c - s * s};
   Stiffness2D qt{}; // Q T
   for (int i = 0; i < 3; ++i)
@@ -49,8 +55,8 @@ double max_eigenvalue_sym3(const Stiffness2D& a)
   const double q = (a[0] + a[4] + a[8]) / 3.0;
   if (p1 <= 1e-30 * (a[0] * a[0] + a[4] * a[4] + a[8] * a[8]))
     return std::max({a[0], a[4], a[8]});
-  const double p2 = (a[0] - q) * (a[0] - q) + (a[4] - q) * (a[4] - q) + (a[8] - q) * (a[8] - q) +
-                    2.0 * p1;
+  const double p2 =
+      (a[0] - q) * (a[0] - q) + (a[4] - q) * (a[4] - q) + (a[8] - q) * (a[8] - q) + 2.0 * p1;
   const double p = std::sqrt(p2 / 6.0);
   const double b0 = (a[0] - q) / p, b4 = (a[4] - q) / p, b8 = (a[8] - q) / p;
   const double b1 = a[1] / p, b2 = a[2] / p, b5 = a[5] / p;

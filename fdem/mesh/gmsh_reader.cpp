@@ -77,8 +77,8 @@ Mesh read_gmsh(const std::filesystem::path& path)
   }
   catch (...)
   {
-    throw InputError(fmt::format("{}: gmsh cannot read the file: {}", file,
-                                 GmshSession::first_error()));
+    throw InputError(
+        fmt::format("{}: gmsh cannot read the file: {}", file, GmshSession::first_error()));
   }
   if (auto err = GmshSession::first_error(); !err.empty())
     throw InputError(fmt::format("{}: gmsh cannot read the file: {}", file, err));
@@ -160,7 +160,8 @@ Mesh read_gmsh(const std::filesystem::path& path)
   mesh.cells.reserve(elem_nodes.size());
   for (std::size_t tag : elem_nodes)
   {
-    auto [it, inserted] = tag_to_index.try_emplace(tag, static_cast<std::int32_t>(tag_to_index.size()));
+    auto [it, inserted] =
+        tag_to_index.try_emplace(tag, static_cast<std::int32_t>(tag_to_index.size()));
     if (inserted)
     {
       auto p = tag_to_pos.find(tag);
@@ -198,9 +199,9 @@ Mesh read_gmsh(const std::filesystem::path& path)
         {
           auto it = tag_to_index.find(t);
           if (it == tag_to_index.end())
-            throw InputError(fmt::format(
-                "{}: physical group '{}' has node {} that belongs to no triangle", file,
-                g.name, t));
+            throw InputError(
+                fmt::format("{}: physical group '{}' has node {} that belongs to no triangle", file,
+                            g.name, t));
           return it->second;
         };
         if (types[k] == gmsh_triangle3)
@@ -224,9 +225,9 @@ Mesh read_gmsh(const std::filesystem::path& path)
             g.nodes.push_back(node_index(t));
         }
         else
-          throw InputError(fmt::format(
-              "{}: physical group '{}' has elements of unsupported gmsh type {}", file, g.name,
-              types[k]));
+          throw InputError(
+              fmt::format("{}: physical group '{}' has elements of unsupported gmsh type {}", file,
+                          g.name, types[k]));
       }
     }
     std::sort(g.nodes.begin(), g.nodes.end());
@@ -234,8 +235,7 @@ Mesh read_gmsh(const std::filesystem::path& path)
     std::sort(g.cells.begin(), g.cells.end());
     for (const auto& other : mesh.groups)
       if (other.name == g.name)
-        throw InputError(
-            fmt::format("{}: two physical groups are named '{}'", file, g.name));
+        throw InputError(fmt::format("{}: two physical groups are named '{}'", file, g.name));
     mesh.groups.push_back(std::move(g));
   }
   return mesh;

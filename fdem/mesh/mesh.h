@@ -31,21 +31,22 @@ constexpr int nodes_per_cell(CellType t)
 struct PhysicalGroup
 {
   std::string name;
-  int dim = 0;                 ///< topological dimension of the group's entities
+  int dim = 0;                     ///< topological dimension of the group's entities
   std::vector<std::int32_t> nodes; ///< every node of the group, sorted, unique
   std::vector<std::int32_t> cells; ///< cells of the group (dim == mesh dim)
-  std::vector<std::int32_t> facets; ///< facets as node tuples (dim == mesh dim - 1), 2 per edge in 2D
+  std::vector<std::int32_t>
+      facets; ///< facets as node tuples (dim == mesh dim - 1), 2 per edge in 2D
 };
 
 /// Node coordinates and cell connectivity of one cell type, plus groups.
 struct Mesh
 {
-  int gdim = 2;                    ///< geometric dimension
+  int gdim = 2; ///< geometric dimension
   CellType cell_type = CellType::triangle3;
   std::vector<double> x;           ///< coordinates, gdim per node
   std::vector<std::int32_t> cells; ///< connectivity, nodes_per_cell per cell
   std::vector<PhysicalGroup> groups;
-  std::string source;              ///< file the mesh was read from (for messages)
+  std::string source; ///< file the mesh was read from (for messages)
 
   std::int32_t num_nodes() const { return static_cast<std::int32_t>(x.size() / gdim); }
   std::int32_t num_cells() const

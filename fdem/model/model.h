@@ -23,9 +23,9 @@ struct DofLoad
 
 enum class ConstraintKind : std::uint8_t
 {
-  fixed,        ///< u = 0 (also symmetry planes: the normal component)
-  velocity,     ///< v = value * f(t)
-  displacement  ///< u = value * f(t)
+  fixed,       ///< u = 0 (also symmetry planes: the normal component)
+  velocity,    ///< v = value * f(t)
+  displacement ///< u = value * f(t)
 };
 
 struct DofConstraint
@@ -42,17 +42,17 @@ struct Probe
 {
   std::string name;
   std::int32_t node = 0;
-  double x = 0, y = 0;  ///< requested position
-  double distance = 0;  ///< from the requested position to the node
+  double x = 0, y = 0; ///< requested position
+  double distance = 0; ///< from the requested position to the node
 };
 
 struct TimeSettings
 {
-  double end = 0;                ///< end time, s
-  double dt = 0;                 ///< user time step, 0: automatic
-  double safety_factor = 0.9;    ///< automatic dt = safety_factor * stable limit
-  bool check_stability = true;   ///< refuse a user dt above the stable limit
-  long max_steps = 0;            ///< 0: no limit
+  double end = 0;              ///< end time, s
+  double dt = 0;               ///< user time step, 0: automatic
+  double safety_factor = 0.9;  ///< automatic dt = safety_factor * stable limit
+  bool check_stability = true; ///< refuse a user dt above the stable limit
+  long max_steps = 0;          ///< 0: no limit
 };
 
 struct OutputSettings
@@ -69,9 +69,9 @@ struct CheckSettings
 
 struct Model
 {
-  std::string file;  ///< model file, for messages
+  std::string file; ///< model file, for messages
   std::string title;
-  mesh::Mesh mesh;   ///< reordered for locality
+  mesh::Mesh mesh; ///< reordered for locality
   std::vector<element::Section> sections;
   std::vector<std::int32_t> section_of_cell;
   std::vector<TimeFunction> functions; ///< functions[0] is the constant 1

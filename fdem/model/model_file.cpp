@@ -31,8 +31,7 @@ int component_index(const TableReader& t, std::string_view key, const std::strin
 
 /// The function named (or given inline) under `key`, as an index into
 /// model.functions; 0 (constant 1) when absent.
-std::int32_t function_ref(const TableReader& t,
-                          const std::map<std::string, std::int32_t>& named)
+std::int32_t function_ref(const TableReader& t, const std::map<std::string, std::int32_t>& named)
 {
   const toml::node* n = t.node("function");
   if (!n)
@@ -151,10 +150,9 @@ Model read_model(const std::filesystem::path& path)
   const std::int32_t nc = model.mesh.num_cells();
 
   // Materials: the library, then the model's own.
-  material::MaterialLibrary lib =
-      material::read_material_library(top.has("material_library")
-                                          ? resolve(top.string("material_library"))
-                                          : material::default_library_path());
+  material::MaterialLibrary lib = material::read_material_library(
+      top.has("material_library") ? resolve(top.string("material_library"))
+                                  : material::default_library_path());
   if (auto mats = top.optional_table("materials"))
     for (const auto& name : mats->keys())
       lib[name] = material::parse_material(mats->table(name), name);
@@ -209,9 +207,9 @@ Model read_model(const std::filesystem::path& path)
     if (model.section_of_cell[c] < 0)
     {
       const auto n = model.mesh.cell(c);
-      top.fail("parts", fmt::format("cell {} of {} (near ({:.6g}, {:.6g})) belongs to no part",
-                                    c, model.mesh.source, model.mesh.x[2 * n[0]],
-                                    model.mesh.x[2 * n[0] + 1]));
+      top.fail("parts",
+               fmt::format("cell {} of {} (near ({:.6g}, {:.6g})) belongs to no part", c,
+                           model.mesh.source, model.mesh.x[2 * n[0]], model.mesh.x[2 * n[0] + 1]));
     }
 
   // Boundary conditions
@@ -226,8 +224,8 @@ Model read_model(const std::filesystem::path& path)
     const std::string type = b.string("type");
     if (type == "fixed")
     {
-      std::vector<std::string> comps = b.has("components") ? b.strings("components")
-                                                           : std::vector<std::string>{"x", "y"};
+      std::vector<std::string> comps =
+          b.has("components") ? b.strings("components") : std::vector<std::string>{"x", "y"};
       for (const auto& c : comps)
       {
         const int k = component_index(b, "components", c);

@@ -88,9 +88,9 @@ private:
 
   const model::Model& model_;
   int threads_ = 1;
-  std::vector<double> x_;               ///< reference coordinates, 2 per node
-  std::vector<std::int32_t> cells_;     ///< 3 per cell
-  std::vector<std::int32_t> section_;   ///< per cell
+  std::vector<double> x_;             ///< reference coordinates, 2 per node
+  std::vector<std::int32_t> cells_;   ///< 3 per cell
+  std::vector<std::int32_t> section_; ///< per cell
   element::Tri3PlaneStress elements_;
   element::StableStep stable_;
   int mesh_version_ = 0;
@@ -107,7 +107,7 @@ private:
   double dt_ = 0;      ///< dt_n to be taken next
   double dt_prev_ = 0; ///< dt_{n-1}
   double dt_user_ = 0;
-  double dtbar_ = 0;   ///< dtbar_n of the last step
+  double dtbar_ = 0; ///< dtbar_n of the last step
   double station_time_ = 0;
   long station_step_ = 0;
   Energies energy_;

@@ -279,8 +279,8 @@ TEST(VariableStep, SplittingACellMidRunKeepsEnergyAndMomentum)
   EXPECT_NEAR(s.momentum()[0], p_before[0], 1e-10 * std::abs(p_before[0]));
   std::printf("dt %.4e -> %.4e s; energy error after %ld steps %.2e; booked lumping loss %.3e "
               "of %.3e\n",
-              dt_before, s.next_dt(), s.step_count(), s.energies().error(),
-              s.energies().dissipated, s.energies().initial);
+              dt_before, s.next_dt(), s.step_count(), s.energies().error(), s.energies().dissipated,
+              s.energies().initial);
 }
 
 // External work through a prescribed velocity (reaction work) and loads.
