@@ -1,0 +1,219 @@
+/// Verification 1: a longitudinal step wave in a long thin bar against
+/// d'Alembert's solution of the 1D wave equation.
+///
+/// A strip of L x H = 100 x 1 mm, isotropic with nu = 0, is pushed at its left
+/// end with a step velocity v0 (prescribed x velocity from t = 0); the other
+/// edges are free. With nu = 0 the plane-stress stiffness is diag(E, E, E/2),
+/// so a field u_x(x), u_y = 0 has sigma_yy = sigma_xy = 0: the uniaxial-stress
+/// bar of 1D theory is an exact solution of the 2D problem, with bar speed
+/// c = sqrt(E / rho). On the structured strip mesh (vertical node lines) the
+/// lumped-mass FE equations reduce exactly to the 1D lumped chain of spacing
+/// dx, whatever the height, so dx is the mesh parameter.
+///
+/// d'Alembert: a step front travels at c; behind it the particle velocity is
+/// v0 and the stress sigma_xx = -rho c v0 (compression), until the wave
+/// reflected at the free right end comes back. The probe at x_p = L / 2 sees
+/// the front at x_p / c and the reflection at (2 L - x_p) / c.
+///
+/// Central differences with lumped mass are dispersive (short waves slower),
+/// so the discrete step has an Airy-type front of width ~ (c dx^2 t)^(1/3)
+/// followed by Gibbs-like oscillations. The measures are therefore robust:
+///   arrival  = time the probe velocity first crosses v0 / 2 (interpolated),
+///   plateau  = time average of the probe velocity, and of sigma_xx in the
+///              cells right behind the probe, over a window that starts
+///              10 mm of travel behind the front and ends 10 mm of travel
+///              before the reflection.
+/// The half-amplitude point of an Airy front lags the true front by a fixed
+/// multiple of its width, so the arrival error is expected to fall like
+/// dx^(2/3) (observed rate ~ 0.67).
+
+#include "verification_support.h"
+
+#include "model/model_file.h"
+#include "solver/explicit_solver.h"
+
+#include <gtest/gtest.h>
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace fdem::verification
+{
+namespace
+{
+
+constexpr double bar_length = 100.0; // mm
+constexpr double bar_height = 1.0;   // mm
+constexpr double E = 200000.0;       // MPa
+constexpr double rho = 8.0e-9;       // t/mm^3
+constexpr double v0 = 1000.0;        // mm/s (1 m/s): strain v0 / c = 2e-4
+constexpr double probe_x = 50.0;     // mm
+constexpr double window_margin = 10.0; // mm of travel kept clear of front and reflection
+
+struct WaveResult
+{
+  double dx = 0;
+  double arrival = 0;          ///< s, v0/2 crossing at the probe
+  double mean_velocity = 0;    ///< mm/s over the plateau window
+  double mean_stress = 0;      ///< MPa, sigma_xx over the window
+  long steps = 0;
+  double dt = 0;
+};
+
+WaveResult run_bar(int nx)
+{
+  const double dx = bar_length / nx;
+  const int ny = std::max(1, static_cast<int>(std::lround(bar_height / dx)));
+  ScratchDir dir(fmt::format("wave_bar_{}", nx));
+  write_strip_geo(dir / "bar.geo", {bar_length, bar_height, 0.0, nx, ny, false});
+  const double c = std::sqrt(E / rho);
+  const double t_end = (2 * bar_length - probe_x - window_margin) / c;
+  write_text(dir / "bar.toml", fmt::format(R"(title = "step wave in a bar, nx = {nx}"
+mesh = "bar.geo"
+
+[materials.bar]
+type = "isotropic"
+E = {E:.17g}
+nu = 0.0
+rho = {rho:.17g}
+
+[[parts]]
+group = "body"
+material = "bar"
+thickness = 1.0
+
+[[boundary]]
+group = "left"
+type = "velocity"
+x = {v0:.17g}
+
+[[probes]]
+name = "mid"
+at = [{xp:.17g}, 0.0]
+
+[time]
+end = {t_end:.17g}
+)",
+                                           fmt::arg("nx", nx), fmt::arg("E", E),
+                                           fmt::arg("rho", rho), fmt::arg("v0", v0),
+                                           fmt::arg("xp", probe_x), fmt::arg("t_end", t_end)));
+
+  const model::Model model = model::read_model(dir / "bar.toml");
+  const auto& probe = model.probes.at(0);
+  EXPECT_LT(probe.distance, 1e-9) << "the probe must sit on a node";
+  solver::ExplicitSolver solver(model, 1);
+
+  // Cells in the element column right behind the probe: centroid in
+  // (x_p, x_p + dx). In the 1D solution they all carry the same stress.
+  const auto x = solver.coordinates();
+  const auto conn = solver.elements().connectivity();
+  std::vector<std::int32_t> cells;
+  for (std::int32_t e = 0; e < solver.elements().size(); ++e)
+  {
+    const double xc = (x[2 * conn[3 * e]] + x[2 * conn[3 * e + 1]] + x[2 * conn[3 * e + 2]]) / 3;
+    if (xc > probe_x && xc < probe_x + dx)
+      cells.push_back(e);
+  }
+  EXPECT_EQ(cells.size(), static_cast<std::size_t>(2 * ny));
+
+  const std::size_t dof = 2 * static_cast<std::size_t>(probe.node);
+  const std::size_t ncell = static_cast<std::size_t>(solver.elements().size());
+  std::vector<double> u(x.size()), strain(3 * ncell), stress(3 * ncell);
+  std::vector<double> t, v, s;
+  while (solver.station_time() < t_end)
+  {
+    solver.step(t_end);
+    t.push_back(solver.station_time());
+    v.push_back(solver.velocity_at_station(dof));
+    solver.displacement_at_station(u);
+    solver.elements().strain_stress(u, strain, stress);
+    double sxx = 0;
+    for (auto e : cells)
+      sxx += stress[3 * static_cast<std::size_t>(e)];
+    s.push_back(sxx / static_cast<double>(cells.size()));
+  }
+
+  WaveResult r;
+  r.dx = dx;
+  r.steps = solver.step_count();
+  r.dt = solver.stable_step().dt * model.time.safety_factor;
+  const auto up = crossings(t, v, 0.5 * v0, +1);
+  r.arrival = up.empty() ? 0.0 : up.front();
+  // Time averages (trapezoidal rule) over the plateau window.
+  const double w0 = (probe_x + window_margin) / c, w1 = t_end;
+  double iv = 0, is = 0, span = 0;
+  for (std::size_t i = 1; i < t.size(); ++i)
+    if (t[i - 1] >= w0 && t[i] <= w1)
+    {
+      const double h = t[i] - t[i - 1];
+      iv += 0.5 * h * (v[i - 1] + v[i]);
+      is += 0.5 * h * (s[i - 1] + s[i]);
+      span += h;
+    }
+  r.mean_velocity = iv / span;
+  r.mean_stress = is / span;
+  return r;
+}
+
+TEST(VerificationWaveBar, StepVelocityMatchesDAlembert)
+{
+  const double c = std::sqrt(E / rho);
+  const double t_exact = probe_x / c;
+  const double sigma_exact = -rho * c * v0;
+
+  const std::vector<int> nxs = {100, 200, 400, 800}; // dx = 1, 1/2, 1/4, 1/8 mm
+  std::vector<WaveResult> res;
+  for (int nx : nxs)
+    res.push_back(run_bar(nx));
+
+  std::vector<double> e_arr, e_vel, e_sig;
+  for (const auto& r : res)
+  {
+    e_arr.push_back(std::abs(r.arrival - t_exact) / t_exact);
+    e_vel.push_back(std::abs(r.mean_velocity - v0) / v0);
+    e_sig.push_back(std::abs(r.mean_stress - sigma_exact) / std::abs(sigma_exact));
+  }
+
+  std::string table = fmt::format(
+      "Step wave in a bar: c = {:.6g} mm/s, probe x = {} mm, d'Alembert arrival {:.6g} s, "
+      "v = {} mm/s, sigma = {:.6g} MPa\n"
+      "{:>8} {:>7} {:>10} {:>12} {:>10} {:>6} {:>12} {:>10} {:>6} {:>12} {:>10} {:>6}\n",
+      c, probe_x, t_exact, v0, sigma_exact, "dx mm", "steps", "dt s", "arrival s", "error",
+      "rate", "mean v", "error", "rate", "mean sigma", "error", "rate");
+  for (std::size_t i = 0; i < res.size(); ++i)
+  {
+    auto rate = [&](const std::vector<double>& e)
+    {
+      return i == 0 ? std::string("-")
+                    : fmt::format("{:.2f}", observed_rate(e[i - 1], e[i], res[i - 1].dx,
+                                                          res[i].dx));
+    };
+    table += fmt::format("{:>8.4g} {:>7} {:>10.4g} {:>12.6g} {:>10.3e} {:>6} {:>12.6g} {:>10.3e} "
+                         "{:>6} {:>12.6g} {:>10.3e} {:>6}\n",
+                         res[i].dx, res[i].steps, res[i].dt, res[i].arrival, e_arr[i],
+                         rate(e_arr), res[i].mean_velocity, e_vel[i], rate(e_vel),
+                         res[i].mean_stress, e_sig[i], rate(e_sig));
+  }
+  std::cout << table << std::flush;
+
+  for (std::size_t i = 1; i < res.size(); ++i)
+  {
+    // The dispersive lag of the half-amplitude point shrinks like dx^(2/3):
+    // each halving of dx must reduce the arrival error.
+    EXPECT_LT(e_arr[i], e_arr[i - 1]) << "arrival error does not shrink at dx = " << res[i].dx;
+  }
+  // Finest mesh, dx = L / 800: arrival within 2 % (the expected Airy lag is
+  // ~0.3 % here; 2 % is the engineering tolerance of the brief and still
+  // catches a wrong wave speed, e.g. the plane-strain or 1/(1-nu^2) speed).
+  EXPECT_LT(e_arr.back(), 0.02);
+  // Plateau within 2 %: the window mean averages the Gibbs oscillations out;
+  // a wrong impedance rho c (mass lumping, stiffness) would show here.
+  EXPECT_LT(e_vel.back(), 0.02);
+  EXPECT_LT(e_sig.back(), 0.02);
+}
+
+} // namespace
+} // namespace fdem::verification
