@@ -35,6 +35,8 @@ public:
   /// Throws InputError for an inverted element or, when the model asks for
   /// a time step, one above the stable limit.
   explicit ExplicitSolver(const model::Model& model, int threads = 1);
+  /// The solver keeps a reference to the model: it must outlive the solver.
+  ExplicitSolver(model::Model&&, int = 1) = delete;
 
   /// Advance from t_n to t_{n+1}. The step size is the user's or the
   /// automatic one, shortened to land on `t_stop` if given.

@@ -1,1 +1,195 @@
-# tests/cli
+# tests/cli: the `fdem` program run as a user runs it.
+#
+# Every bad-input case runs the real binary on a small model of
+# tests/data/cli/ and checks BOTH the specific exit code (fdem/core/error.h:
+# 2 bad input, 3 diverged, 4 interrupted) AND that the one-line message on
+# stderr names the file, key and value (expect_failure.cmake). Runs that
+# write results are followed by a check of the output folder
+# (check_outputs.py, needs h5py: /usr/bin/python3 by default).
+#
+#   ctest -L cli --output-on-failure
+
+set(FDEM_CLI_DATA ${PROJECT_SOURCE_DIR}/tests/data/cli)
+set(FDEM_CLI_OUT ${CMAKE_CURRENT_BINARY_DIR}/out)
+set(FDEM_CLI_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/expect_failure.cmake)
+
+set(FDEM_TEST_PYTHON /usr/bin/python3 CACHE FILEPATH
+    "Python with h5py and numpy for the output checks of the CLI tests")
+execute_process(COMMAND ${FDEM_TEST_PYTHON} -c "import h5py, numpy"
+                RESULT_VARIABLE _fdem_py_ok OUTPUT_QUIET ERROR_QUIET)
+if(NOT _fdem_py_ok EQUAL 0)
+  message(WARNING "${FDEM_TEST_PYTHON} cannot import h5py and numpy: the CLI output checks "
+                  "and the interrupt test are not registered (set FDEM_TEST_PYTHON)")
+endif()
+
+# fdem_cli_test(NAME CODE REGEX [ONE_LINE OFF] [CLEAN dir] [FIXTURE f] ARGS arg...)
+# One ctest test "cli.NAME": `fdem ARGS...` must exit with CODE and its stderr
+# must match REGEX (see expect_failure.cmake). CLEAN: an output folder removed
+# first; FIXTURE: the test sets up fixture f (its output is checked by
+# another test).
+function(fdem_cli_test name code regex)
+  cmake_parse_arguments(ARG "" "ONE_LINE;CLEAN;FIXTURE" "ARGS;ENVIRONMENT" ${ARGN})
+  set(extra "")
+  if(DEFINED ARG_ONE_LINE)
+    list(APPEND extra "-DONE_LINE=${ARG_ONE_LINE}")
+  endif()
+  if(ARG_CLEAN)
+    list(APPEND extra "-DCLEAN_DIR=${ARG_CLEAN}")
+  endif()
+  set(cmd "$<TARGET_FILE:fdem_cli>;${ARG_ARGS}")
+  add_test(NAME cli.${name}
+           COMMAND ${CMAKE_COMMAND} "-DCMD=${cmd}" "-DEXPECT_CODE=${code}" "-DREGEX=${regex}"
+                   ${extra} -P ${FDEM_CLI_SCRIPT}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(cli.${name} PROPERTIES LABELS cli TIMEOUT 60)
+  if(ARG_FIXTURE)
+    set_tests_properties(cli.${name} PROPERTIES FIXTURES_SETUP ${ARG_FIXTURE})
+  endif()
+  if(ARG_ENVIRONMENT)
+    set_tests_properties(cli.${name} PROPERTIES ENVIRONMENT "${ARG_ENVIRONMENT}")
+  endif()
+endfunction()
+
+# fdem_cli_output_test(NAME FIXTURE DIR STATUS [PROBES a,b])
+# check_outputs.py on the folder written by the test that sets up FIXTURE.
+function(fdem_cli_output_test name fixture dir status)
+  cmake_parse_arguments(ARG "" "PROBES" "" ${ARGN})
+  if(NOT _fdem_py_ok EQUAL 0)
+    return()
+  endif()
+  set(probes "")
+  if(ARG_PROBES)
+    set(probes --probes ${ARG_PROBES})
+  endif()
+  add_test(NAME cli.${name}
+           COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_outputs.py ${dir}
+                   --status ${status} ${probes})
+  set_tests_properties(cli.${name} PROPERTIES LABELS cli TIMEOUT 60
+                       FIXTURES_REQUIRED ${fixture})
+endfunction()
+
+set(D ${FDEM_CLI_DATA})
+
+# --- Positive: check and a tiny run succeed and write every result file. ---
+fdem_cli_test(check_ok 0 "mesh .*rect[.]geo: [0-9]+ nodes, [0-9]+ triangles, 1 parts.*stable dt [0-9.e+-]+ s"
+              ARGS check ${D}/good.toml)
+fdem_cli_test(run_ok 0 "done: [0-9]+ steps in .*final energy error"
+              CLEAN ${FDEM_CLI_OUT}/run_ok FIXTURE cli_run_ok
+              ARGS run ${D}/good.toml --out ${FDEM_CLI_OUT}/run_ok --threads 1)
+fdem_cli_output_test(run_ok_outputs cli_run_ok ${FDEM_CLI_OUT}/run_ok completed PROBES tip,middle)
+
+# --- Bad input: exit code 2 and a one-line message naming file, key, value. ---
+fdem_cli_test(malformed_toml 2 "bad_syntax[.]toml:2:[0-9]+: TOML syntax error: "
+              ARGS check ${D}/bad_syntax.toml)
+fdem_cli_test(missing_model_file 2 "no_such_model[.]toml: file does not exist"
+              ARGS check ${D}/no_such_model.toml)
+fdem_cli_test(unknown_key_top 2 "unknown_key_top[.]toml:2:[0-9]+: unknown key 'titel'"
+              ARGS check ${D}/unknown_key_top.toml)
+fdem_cli_test(unknown_key_nested 2 "unknown_key_nested[.]toml:11:[0-9]+: unknown key 'time[.]ends'"
+              ARGS check ${D}/unknown_key_nested.toml)
+fdem_cli_test(unknown_key_part 2 "unknown_key_part[.]toml:8:[0-9]+: unknown key 'parts.0.[.]colour'"
+              ARGS check ${D}/unknown_key_part.toml)
+fdem_cli_test(missing_mesh 2
+              "missing_mesh[.]toml:2:[0-9]+: mesh = 'no_such_mesh[.]msh': mesh file [^ ]*no_such_mesh[.]msh does not exist"
+              ARGS check ${D}/missing_mesh.toml)
+fdem_cli_test(missing_group 2
+              "missing_group[.]toml:5:[0-9]+: parts.0.[.]group = 'plates': mesh [^ ]*rect[.]geo has no physical group of that name [(]it has: .*plate"
+              ARGS check ${D}/missing_group.toml)
+fdem_cli_test(unknown_material 2
+              "unknown_material[.]toml:6:[0-9]+: parts.0.[.]material = 'unobtainium': unknown material [(]known: .*aluminium"
+              ARGS check ${D}/unknown_material.toml)
+fdem_cli_test(nonpositive_modulus 2
+              "nonpositive_modulus[.]toml:6:[0-9]+: materials[.]rubber[.]E = -5[.]0: must be positive"
+              ARGS check ${D}/nonpositive_modulus.toml)
+fdem_cli_test(nonpositive_density 2
+              "nonpositive_density[.]toml:8:[0-9]+: materials[.]ghost[.]rho = 0[.]0: must be positive"
+              ARGS check ${D}/nonpositive_density.toml)
+fdem_cli_test(orthotropic_not_positive_definite 2
+              "orthotropic_nu12[.]toml:10:[0-9]+: materials[.]bad_ply[.]nu12 = 4[.]0: stiffness is not positive definite: nu12.2 must be below E11/E22 = 10"
+              ARGS check ${D}/orthotropic_nu12.toml)
+fdem_cli_test(orthotropic_3d_not_positive_definite 2
+              "orthotropic_3d[.]toml:[0-9]+:[0-9]+: materials[.]bad_ply: material 'bad_ply': stiffness is not positive definite: .* = -[0-9.]+ must be positive"
+              ARGS check ${D}/orthotropic_3d.toml)
+fdem_cli_test(negative_thickness 2
+              "negative_thickness[.]toml:7:[0-9]+: parts.0.[.]thickness = -1[.]0: must be positive"
+              ARGS check ${D}/negative_thickness.toml)
+fdem_cli_test(bad_time_function 2
+              "bad_function[.]toml:10:[0-9]+: functions[.]pulse[.]t = .*: times must be strictly increasing"
+              ARGS check ${D}/bad_function.toml)
+fdem_cli_test(load_on_missing_group 2
+              "load_missing_group[.]toml:11:[0-9]+: loads.0.[.]group = 'tip': mesh [^ ]*rect[.]geo has no physical group of that name"
+              ARGS check ${D}/load_missing_group.toml)
+# One clockwise triangle among counter-clockwise ones in one surface entity:
+# the reader keeps it, the element set refuses it (centroid (5/3, 1/3)).
+fdem_cli_test(inverted_element 2
+              "tangled[.]msh: element [0-9]+ [(]nodes [0-9]+ [0-9]+ [0-9]+, centroid [(]1[.]66667, 0[.]333333[)][)] is inverted or degenerate: signed area -0[.]5"
+              ARGS check ${D}/tangled.toml)
+fdem_cli_test(inverted_element_run 2 "tangled[.]msh: element [0-9]+ .* is inverted or degenerate"
+              CLEAN ${FDEM_CLI_OUT}/inverted_element_run
+              ARGS run ${D}/tangled.toml --out ${FDEM_CLI_OUT}/inverted_element_run --quiet)
+fdem_cli_test(dt_above_stable_limit 2
+              "dt_too_large[.]toml: time[.]dt = 1e-06 exceeds the stable limit [0-9.e+-]+ s [(]set by element [0-9]+.*use dt <= [0-9.e+-]+ or leave dt out"
+              ARGS check ${D}/dt_too_large.toml)
+fdem_cli_test(dt_above_stable_limit_run 2
+              "dt_too_large[.]toml: time[.]dt = 1e-06 exceeds the stable limit [0-9.e+-]+ s"
+              CLEAN ${FDEM_CLI_OUT}/dt_above_stable_limit_run
+              ARGS run ${D}/dt_too_large.toml --out ${FDEM_CLI_OUT}/dt_above_stable_limit_run --quiet)
+# Command-line errors are CLI11's own messages (several lines, no "error: ").
+fdem_cli_test(command_line_missing_model 2 "model is required" ONE_LINE OFF ARGS run)
+fdem_cli_test(command_line_negative_threads 2 "--threads" ONE_LINE OFF
+              ARGS run ${D}/good.toml --threads -3)
+fdem_cli_test(material_library_missing 2 "no_such_library[.]toml: file does not exist"
+              ENVIRONMENT FDEM_MATERIAL_LIBRARY=${D}/no_such_library.toml
+              ARGS materials)
+
+# --- The complete example of docs/model-file.md is a valid model. ---
+add_test(NAME cli.docs_example
+         COMMAND ${CMAKE_COMMAND} "-DFDEM=$<TARGET_FILE:fdem_cli>"
+                 -DDOC=${PROJECT_SOURCE_DIR}/docs/model-file.md
+                 -DDIR=${FDEM_CLI_OUT}/docs_example -P ${CMAKE_CURRENT_SOURCE_DIR}/docs_example.cmake)
+set_tests_properties(cli.docs_example PROPERTIES LABELS cli TIMEOUT 60)
+fdem_cli_output_test(docs_example_outputs cli_docs_example ${FDEM_CLI_OUT}/docs_example/out
+                     completed PROBES tip,middle)
+set_tests_properties(cli.docs_example PROPERTIES FIXTURES_SETUP cli_docs_example)
+
+# --- A run that blows up: exit code 3, the step named, complete output. ---
+# check_stability = false and dt = 2x the stable limit.
+fdem_cli_test(diverged_run 3
+              "blowup[.]toml: run diverged at step [0-9]+ [(]t = [0-9.e+-]+ s[)]: .*results up to the last good output were kept"
+              CLEAN ${FDEM_CLI_OUT}/diverged_run FIXTURE cli_diverged_run
+              ARGS run ${D}/blowup.toml --out ${FDEM_CLI_OUT}/diverged_run --quiet --threads 1)
+fdem_cli_output_test(diverged_run_outputs cli_diverged_run ${FDEM_CLI_OUT}/diverged_run diverged
+                     PROBES tip)
+
+# A blow-up within the first 100 steps (dt = 30x the stable limit, 37 steps)
+# is not detected: the run ends "completed" with exit code 0 although the
+# energy reached 1e231 (fdem/driver/run.cpp ignores the energy error before
+# startup_steps = 100). Disabled until that is fixed; then remove DISABLED.
+fdem_cli_test(diverged_short_run 3 "blowup_short[.]toml: run diverged at step [0-9]+"
+              CLEAN ${FDEM_CLI_OUT}/diverged_short_run
+              ARGS run ${D}/blowup_short.toml --out ${FDEM_CLI_OUT}/diverged_short_run --quiet)
+set_tests_properties(cli.diverged_short_run PROPERTIES DISABLED TRUE)
+
+# --- An interrupted run: SIGINT after about 1 s (SIGTERM after 0.5 s), exit
+# code 4, complete output. ---
+if(_fdem_py_ok EQUAL 0)
+  add_test(NAME cli.interrupted_run
+           COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_run.py
+                   $<TARGET_FILE:fdem_cli> ${D}/interrupt.toml ${FDEM_CLI_OUT}/interrupted_run
+                   --signal INT --after 1.0)
+  set_tests_properties(cli.interrupted_run PROPERTIES LABELS cli TIMEOUT 90)
+  add_test(NAME cli.terminated_run
+           COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_run.py
+                   $<TARGET_FILE:fdem_cli> ${D}/interrupt.toml ${FDEM_CLI_OUT}/terminated_run
+                   --signal TERM --after 0.5)
+  set_tests_properties(cli.terminated_run PROPERTIES LABELS cli TIMEOUT 90)
+  # When the interrupted station has just been written as a frame, run.cpp
+  # writes it again (duplicate /step/<i> and XDMF grid). With a frame at
+  # almost every step this happens nearly always. Disabled until fixed.
+  add_test(NAME cli.interrupted_run_frame_each_step
+           COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_run.py
+                   $<TARGET_FILE:fdem_cli> ${D}/interrupt_frames.toml
+                   ${FDEM_CLI_OUT}/interrupted_run_frame_each_step --signal INT --after 0.5)
+  set_tests_properties(cli.interrupted_run_frame_each_step PROPERTIES LABELS cli TIMEOUT 90
+                       DISABLED TRUE)
+endif()

@@ -12,7 +12,8 @@ Checks (see docs/output.md):
     numbers, steps increase; history.csv has "step,time" plus 6 columns per
     probe and finite rows; both have run.json's history_rows rows;
   * results.h5 opens with h5py, every dataset is finite, every /step/<i>
-    has the attributes time, step, mesh and fields that fit its mesh;
+    has the attributes time, step, mesh and fields that fit its mesh, frame
+    steps strictly increase (no frame written twice);
     run.json's frames equals the number of /step groups;
   * results.xdmf is well-formed XML whose every DataItem names an existing
     dataset of results.h5 with the declared dimensions, one grid per frame.
@@ -143,6 +144,10 @@ def check_h5(c, path):
                     c.expect(ds.shape == (nc, 6), f"/step/{k}/{field} shape {ds.shape}")
         idx = sorted(frames)
         c.expect(idx == list(range(len(idx))), f"results.h5: /step indices {idx} not 0..n-1")
+        steps = [frames[i][1] for i in idx]
+        dup = sorted({a for a, b in zip(steps, steps[1:]) if b <= a})
+        c.expect(not dup, f"results.h5: frame steps not strictly increasing (step {dup[:3]} "
+                          "written twice or out of order)")
         times = [frames[i][0] for i in idx]
         c.expect(all(a <= b for a, b in zip(times, times[1:])), "frame times decrease")
     return frames, shapes
@@ -228,8 +233,14 @@ def check(out_dir, status, probes=None):
              f"run.json: frames {run.get('frames')} but results.h5 has {len(frames)}")
     check_xdmf(c, os.path.join(out_dir, "results.xdmf"), frames, shapes)
     if frames and erows:
-        c.expect(max(s for _, s, _ in frames.values()) <= int(float(erows[-1][0])),
-                 "results.h5 has a frame after the last energy.csv row")
+        last_frame = max(s for _, s, _ in frames.values())
+        if status == "interrupted":
+            # The interrupted station gets a frame but not necessarily a row.
+            c.expect(last_frame <= run.get("steps", 0),
+                     f"results.h5 has a frame (step {last_frame}) after run.json's steps")
+        else:
+            c.expect(last_frame <= int(float(erows[-1][0])),
+                     f"results.h5 has a frame (step {last_frame}) after the last energy.csv row")
     return c.failures
 
 

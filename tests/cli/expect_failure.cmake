@@ -10,7 +10,9 @@
 #              For a non-zero EXPECT_CODE the message must be ONE line: stderr
 #              must hold exactly one line starting with "error: " (the fdem
 #              convention, fdem/core/error.h) and REGEX must match that line.
-#              For EXPECT_CODE 0 REGEX is matched against all of stderr.
+#              For EXPECT_CODE 0 (or ONE_LINE OFF) REGEX is matched against all of stderr.
+# ONE_LINE     OFF: skip the one-line rule (for CLI11's command-line errors,
+#              which are not fdem messages); REGEX is matched against stderr.
 # CLEAN_DIR    removed before the command runs (an output folder, so that
 #              a later check never sees the files of an earlier run).
 #
@@ -43,12 +45,17 @@ if(NOT "${code}" STREQUAL "${EXPECT_CODE}")
   message(FATAL_ERROR "expected exit code ${EXPECT_CODE}, got ${code}\n${report}")
 endif()
 
-if(EXPECT_CODE EQUAL 0)
+if(NOT DEFINED ONE_LINE)
+  set(ONE_LINE ON)
+endif()
+if(EXPECT_CODE EQUAL 0 OR NOT ONE_LINE)
   set(subject "${err}")
 else()
-  # The lines of stderr that start with "error: ".
-  string(REPLACE ";" "\\;" err_escaped "${err}")
-  string(REPLACE "\n" ";" lines "${err_escaped}")
+  # The lines of stderr that start with "error: ". A ";" in a message would
+  # split a CMake list item: protect it with a control character meanwhile.
+  string(ASCII 1 semicolon)
+  string(REPLACE ";" "${semicolon}" err_protected "${err}")
+  string(REPLACE "\n" ";" lines "${err_protected}")
   set(error_lines "")
   foreach(line IN LISTS lines)
     if(line MATCHES "^error: ")
@@ -60,7 +67,7 @@ else()
     message(FATAL_ERROR "expected exactly one line starting with 'error: ' on stderr, got ${n}\n"
                         "${report}")
   endif()
-  set(subject "${error_lines}")
+  string(REPLACE "${semicolon}" ";" subject "${error_lines}")
 endif()
 
 if(NOT subject MATCHES "${REGEX}")

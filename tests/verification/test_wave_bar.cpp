@@ -25,7 +25,9 @@
 ///              before the reflection.
 /// The half-amplitude point of an Airy front lags the true front by a fixed
 /// multiple of its width, so the arrival error is expected to fall like
-/// dx^(2/3) (observed rate ~ 0.67).
+/// dx^(2/3) (observed rate ~ 0.66). The lag itself is also compared with
+/// its prediction from the scheme's dispersion relation (predicted_arrival),
+/// a second, sharper check of the mass, stiffness and time integration.
 
 #include "verification_support.h"
 
@@ -45,22 +47,89 @@ namespace fdem::verification
 namespace
 {
 
-constexpr double bar_length = 100.0; // mm
-constexpr double bar_height = 1.0;   // mm
-constexpr double E = 200000.0;       // MPa
-constexpr double rho = 8.0e-9;       // t/mm^3
-constexpr double v0 = 1000.0;        // mm/s (1 m/s): strain v0 / c = 2e-4
-constexpr double probe_x = 50.0;     // mm
+constexpr double bar_length = 100.0;   // mm
+constexpr double bar_height = 1.0;     // mm
+constexpr double E = 200000.0;         // MPa
+constexpr double rho = 8.0e-9;         // t/mm^3
+constexpr double v0 = 1000.0;          // mm/s (1 m/s): strain v0 / c = 2e-4
+constexpr double probe_x = 50.0;       // mm
 constexpr double window_margin = 10.0; // mm of travel kept clear of front and reflection
+
+/// Airy function Ai and its antiderivative P(z) = int_0^z Ai(s) ds by their
+/// Maclaurin series (accurate to round-off for |z| <= 3, all we need).
+constexpr double ai0 = 0.355028053887817239;  // Ai(0)
+constexpr double aip0 = 0.258819403792806798; // -Ai'(0)
+
+double airy_ai(double z)
+{
+  double f = 0, g = 0, a = 1, b = z;
+  for (int k = 0; k < 40; ++k)
+  {
+    f += a;
+    g += b;
+    const double z3 = z * z * z;
+    a *= z3 / ((3.0 * k + 2) * (3.0 * k + 3));
+    b *= z3 / ((3.0 * k + 3) * (3.0 * k + 4));
+  }
+  return ai0 * f - aip0 * g;
+}
+
+double airy_ai_integral(double z)
+{
+  double F = 0, G = 0, a = z, b = z * z;
+  for (int k = 0; k < 40; ++k)
+  {
+    F += a / (3.0 * k + 1);
+    G += b / (3.0 * k + 2);
+    const double z3 = z * z * z;
+    a *= z3 / ((3.0 * k + 2) * (3.0 * k + 3));
+    b *= z3 / ((3.0 * k + 3) * (3.0 * k + 4));
+  }
+  return ai0 * F - aip0 * G;
+}
+
+/// z at which the Airy step int_z^inf Ai = 1/3 - P(z) equals 1/2.
+double airy_step_half_point()
+{
+  double lo = -2, hi = 0; // 1/3 - P(z) - 1/2 is decreasing in z on this bracket
+  for (int it = 0; it < 200; ++it)
+  {
+    const double mid = 0.5 * (lo + hi);
+    if (1.0 / 3.0 - airy_ai_integral(mid) > 0.5)
+      lo = mid;
+    else
+      hi = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+/// Predicted v0/2 arrival time of the discrete step front at x. Central
+/// differences on the lumped chain (Courant number r = c dt / dx) have the
+/// dispersion relation sin(omega dt / 2) = r sin(k dx / 2), i.e. for long
+/// waves omega = c k - beta k^3 with beta = c dx^2 (1 - r^2) / 24. A step
+/// then travels as v / v0 = int_z^inf Ai(s) ds with
+/// z = (x - c t) / (3 beta t)^(1/3): the half point lags x / c by
+/// -z_half (3 beta t)^(1/3) / c.
+double predicted_arrival(double x, double c, double dx, double dt)
+{
+  const double r = c * dt / dx;
+  const double beta = c * dx * dx * (1 - r * r) / 24;
+  const double zh = airy_step_half_point();
+  double t = x / c;
+  for (int it = 0; it < 20; ++it) // fixed point: the width depends on t
+    t = (x - zh * std::cbrt(3 * beta * t)) / c;
+  return t;
+}
 
 struct WaveResult
 {
   double dx = 0;
-  double arrival = 0;          ///< s, v0/2 crossing at the probe
-  double mean_velocity = 0;    ///< mm/s over the plateau window
-  double mean_stress = 0;      ///< MPa, sigma_xx over the window
+  double arrival = 0;       ///< s, v0/2 crossing at the probe
+  double mean_velocity = 0; ///< mm/s over the plateau window
+  double mean_stress = 0;   ///< MPa, sigma_xx over the window
   long steps = 0;
   double dt = 0;
+  double predicted = 0; ///< s, arrival predicted by the dispersion analysis
 };
 
 WaveResult run_bar(int nx)
@@ -71,7 +140,8 @@ WaveResult run_bar(int nx)
   write_strip_geo(dir / "bar.geo", {bar_length, bar_height, 0.0, nx, ny, false});
   const double c = std::sqrt(E / rho);
   const double t_end = (2 * bar_length - probe_x - window_margin) / c;
-  write_text(dir / "bar.toml", fmt::format(R"(title = "step wave in a bar, nx = {nx}"
+  write_text(dir / "bar.toml",
+             fmt::format(R"(title = "step wave in a bar, nx = {nx}"
 mesh = "bar.geo"
 
 [materials.bar]
@@ -97,9 +167,8 @@ at = [{xp:.17g}, 0.0]
 [time]
 end = {t_end:.17g}
 )",
-                                           fmt::arg("nx", nx), fmt::arg("E", E),
-                                           fmt::arg("rho", rho), fmt::arg("v0", v0),
-                                           fmt::arg("xp", probe_x), fmt::arg("t_end", t_end)));
+                         fmt::arg("nx", nx), fmt::arg("E", E), fmt::arg("rho", rho),
+                         fmt::arg("v0", v0), fmt::arg("xp", probe_x), fmt::arg("t_end", t_end)));
 
   const model::Model model = model::read_model(dir / "bar.toml");
   const auto& probe = model.probes.at(0);
@@ -123,6 +192,7 @@ end = {t_end:.17g}
   const std::size_t ncell = static_cast<std::size_t>(solver.elements().size());
   std::vector<double> u(x.size()), strain(3 * ncell), stress(3 * ncell);
   std::vector<double> t, v, s;
+  const double dt = solver.next_dt(); // constant (automatic) step, only the last is cut
   while (solver.station_time() < t_end)
   {
     solver.step(t_end);
@@ -139,9 +209,10 @@ end = {t_end:.17g}
   WaveResult r;
   r.dx = dx;
   r.steps = solver.step_count();
-  r.dt = solver.stable_step().dt * model.time.safety_factor;
+  r.dt = dt;
   const auto up = crossings(t, v, 0.5 * v0, +1);
   r.arrival = up.empty() ? 0.0 : up.front();
+  r.predicted = predicted_arrival(probe_x, c, dx, dt);
   // Time averages (trapezoidal rule) over the plateau window.
   const double w0 = (probe_x + window_margin) / c, w1 = t_end;
   double iv = 0, is = 0, span = 0;
@@ -158,6 +229,28 @@ end = {t_end:.17g}
   return r;
 }
 
+TEST(VerificationWaveBar, AiryReference)
+{
+  // Tabulated values (Abramowitz & Stegun, table 10.11) to 1e-12: the
+  // series is summed far inside its range of accuracy.
+  EXPECT_NEAR(airy_ai(0.0), 0.355028053887817, 1e-12);
+  EXPECT_NEAR(airy_ai(1.0), 0.135292416312881, 1e-12);
+  EXPECT_NEAR(airy_ai(-1.0), 0.535560883292352, 1e-12);
+  EXPECT_NEAR(airy_ai(-2.0), 0.227407428201528, 1e-12);
+  // int_0^inf Ai = 1/3 and int_-inf^inf Ai = 1; check the antiderivative
+  // against Simpson's rule on the series of Ai itself (1e-12: both are
+  // exact to round-off, Simpson with 2000 panels to ~1e-14).
+  const int n = 2000;
+  const double z = -1.5, h = z / n;
+  double simpson = airy_ai(0) + airy_ai(z);
+  for (int k = 1; k < n; ++k)
+    simpson += (k % 2 ? 4 : 2) * airy_ai(k * h);
+  EXPECT_NEAR(airy_ai_integral(z), simpson * h / 3, 1e-12);
+  const double zh = airy_step_half_point();
+  EXPECT_NEAR(1.0 / 3.0 - airy_ai_integral(zh), 0.5, 1e-12);
+  EXPECT_LT(zh, 0.0);
+}
+
 TEST(VerificationWaveBar, StepVelocityMatchesDAlembert)
 {
   const double c = std::sqrt(E / rho);
@@ -169,50 +262,70 @@ TEST(VerificationWaveBar, StepVelocityMatchesDAlembert)
   for (int nx : nxs)
     res.push_back(run_bar(nx));
 
-  std::vector<double> e_arr, e_vel, e_sig;
+  std::vector<double> e_arr, e_vel, e_sig, lag_ratio;
   for (const auto& r : res)
   {
     e_arr.push_back(std::abs(r.arrival - t_exact) / t_exact);
     e_vel.push_back(std::abs(r.mean_velocity - v0) / v0);
     e_sig.push_back(std::abs(r.mean_stress - sigma_exact) / std::abs(sigma_exact));
+    lag_ratio.push_back((r.arrival - t_exact) / (r.predicted - t_exact));
   }
 
   std::string table = fmt::format(
       "Step wave in a bar: c = {:.6g} mm/s, probe x = {} mm, d'Alembert arrival {:.6g} s, "
       "v = {} mm/s, sigma = {:.6g} MPa\n"
-      "{:>8} {:>7} {:>10} {:>12} {:>10} {:>6} {:>12} {:>10} {:>6} {:>12} {:>10} {:>6}\n",
-      c, probe_x, t_exact, v0, sigma_exact, "dx mm", "steps", "dt s", "arrival s", "error",
-      "rate", "mean v", "error", "rate", "mean sigma", "error", "rate");
+      "{:>7} {:>6} {:>9} {:>12} {:>10} {:>5} {:>9} {:>11} {:>10} {:>5} {:>11} {:>10} {:>5}\n",
+      c, probe_x, t_exact, v0, sigma_exact, "dx mm", "steps", "dt s", "arrival s", "error", "rate",
+      "lag/Airy", "mean v", "error", "rate", "mean sigma", "error", "rate");
   for (std::size_t i = 0; i < res.size(); ++i)
   {
     auto rate = [&](const std::vector<double>& e)
     {
-      return i == 0 ? std::string("-")
-                    : fmt::format("{:.2f}", observed_rate(e[i - 1], e[i], res[i - 1].dx,
-                                                          res[i].dx));
+      return i == 0
+                 ? std::string("-")
+                 : fmt::format("{:.2f}", observed_rate(e[i - 1], e[i], res[i - 1].dx, res[i].dx));
     };
-    table += fmt::format("{:>8.4g} {:>7} {:>10.4g} {:>12.6g} {:>10.3e} {:>6} {:>12.6g} {:>10.3e} "
-                         "{:>6} {:>12.6g} {:>10.3e} {:>6}\n",
-                         res[i].dx, res[i].steps, res[i].dt, res[i].arrival, e_arr[i],
-                         rate(e_arr), res[i].mean_velocity, e_vel[i], rate(e_vel),
+    table += fmt::format("{:>7.4g} {:>6} {:>9.3g} {:>12.6g} {:>10.3e} {:>5} {:>9.3f} {:>11.6g} "
+                         "{:>10.3e} {:>5} {:>11.6g} {:>10.3e} {:>5}\n",
+                         res[i].dx, res[i].steps, res[i].dt, res[i].arrival, e_arr[i], rate(e_arr),
+                         lag_ratio[i], res[i].mean_velocity, e_vel[i], rate(e_vel),
                          res[i].mean_stress, e_sig[i], rate(e_sig));
   }
   std::cout << table << std::flush;
 
   for (std::size_t i = 1; i < res.size(); ++i)
   {
-    // The dispersive lag of the half-amplitude point shrinks like dx^(2/3):
-    // each halving of dx must reduce the arrival error.
+    // Each halving of dx must reduce every error. (The runs are
+    // deterministic; the observed reduction factors are 1.5 for the arrival
+    // and about 3 for the plateau means, far from 1.)
     EXPECT_LT(e_arr[i], e_arr[i - 1]) << "arrival error does not shrink at dx = " << res[i].dx;
+    EXPECT_LT(e_vel[i], e_vel[i - 1]) << "velocity error does not shrink at dx = " << res[i].dx;
+    EXPECT_LT(e_sig[i], e_sig[i - 1]) << "stress error does not shrink at dx = " << res[i].dx;
   }
-  // Finest mesh, dx = L / 800: arrival within 2 % (the expected Airy lag is
-  // ~0.3 % here; 2 % is the engineering tolerance of the brief and still
-  // catches a wrong wave speed, e.g. the plane-strain or 1/(1-nu^2) speed).
+  // Arrival rate: the Airy lag scales like dx^(2/3); allow 0.5..0.8 between
+  // the two finest meshes (observed 0.66) so that a change of the scheme's
+  // order of dispersion is caught.
+  const std::size_t f = res.size() - 1;
+  const double arrival_rate = observed_rate(e_arr[f - 1], e_arr[f], res[f - 1].dx, res[f].dx);
+  EXPECT_GT(arrival_rate, 0.5);
+  EXPECT_LT(arrival_rate, 0.8);
+  // The lag itself against the dispersion analysis of the scheme: within
+  // 10 % on every mesh (the Airy front is the long-time asymptote of the
+  // discrete solution; at the probe the front has crossed 50..400 cells and
+  // the observed ratio rises from 0.94 to 0.99 with the number of cells).
+  for (std::size_t i = 0; i < res.size(); ++i)
+    EXPECT_NEAR(lag_ratio[i], 1.0, 0.10) << "dx = " << res[i].dx;
+  // Finest mesh, dx = L / 800: arrival within 2 % of d'Alembert (the
+  // expected dispersive lag is 0.3 % here; 2 % still catches a 4 % error in
+  // the stiffness or the mass, since c = sqrt(E / rho)).
   EXPECT_LT(e_arr.back(), 0.02);
-  // Plateau within 2 %: the window mean averages the Gibbs oscillations out;
-  // a wrong impedance rho c (mass lumping, stiffness) would show here.
-  EXPECT_LT(e_vel.back(), 0.02);
-  EXPECT_LT(e_sig.back(), 0.02);
+  // Plateau on the finest mesh within 1e-3 (observed 4e-5 for v, 3e-5 for
+  // sigma; the brief's 2 % would be very loose): what remains is the window
+  // mean of the trailing oscillations, of order amplitude x wavelength /
+  // window, while a wrong impedance rho c (lumped mass, stiffness,
+  // prescribed-velocity handling) would show at first order.
+  EXPECT_LT(e_vel.back(), 1e-3);
+  EXPECT_LT(e_sig.back(), 1e-3);
 }
 
 } // namespace
