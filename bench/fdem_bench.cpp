@@ -475,19 +475,19 @@ double proto_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __rest
 
 /// The element loop in fdem's colour order (colour after colour, blocks of a
 /// colour in parallel) or in natural (element) order.
-template <bool Uniform> double proto_element_loop(FdemLike& d, bool colour_order)
+template <bool Energy, bool Uniform> double proto_element_loop(FdemLike& d, bool colour_order)
 {
   const auto& s = d.schedule;
   double energy = 0;
   if (!colour_order)
-    return proto_forces<true, Uniform>(0, d.ne, d.conn.data(), d.geom.data(), d.sec.data(),
-                                       d.qtab.data(), d.q0, d.u.data(), d.f.data());
+    return proto_forces<Energy, Uniform>(0, d.ne, d.conn.data(), d.geom.data(), d.sec.data(),
+                                         d.qtab.data(), d.q0, d.u.data(), d.f.data());
   for (int c = 0; c < s.num_colours(); ++c)
     for (std::int32_t i = s.colour_offsets[c]; i < s.colour_offsets[c + 1]; ++i)
     {
       const std::int32_t e0 = s.blocks[i] * s.block_size, e1 = std::min(d.ne, e0 + s.block_size);
-      energy += proto_forces<true, Uniform>(e0, e1, d.conn.data(), d.geom.data(), d.sec.data(),
-                                            d.qtab.data(), d.q0, d.u.data(), d.f.data());
+      energy += proto_forces<Energy, Uniform>(e0, e1, d.conn.data(), d.geom.data(), d.sec.data(),
+                                              d.qtab.data(), d.q0, d.u.data(), d.f.data());
     }
   return energy;
 }
@@ -511,6 +511,8 @@ struct Warmed
 ///  4 colour order, uniform stiffness in registers
 ///  5 natural order, uniform stiffness in registers
 ///  6 the minimal loop's kernel (7 doubles of geometry, natural order)
+///  7 colour order, uniform stiffness, no energy (the recommended kernel)
+///  8 natural order, uniform stiffness, no energy
 void BM_kernel_forces(benchmark::State& state)
 {
   const auto impl = state.range(0);
@@ -532,11 +534,15 @@ void BM_kernel_forces(benchmark::State& state)
       break;
     case 2:
     case 3:
-      e = proto_element_loop<false>(d, impl == 2);
+      e = proto_element_loop<true, false>(d, impl == 2);
       break;
     case 4:
     case 5:
-      e = proto_element_loop<true>(d, impl == 4);
+      e = proto_element_loop<true, true>(d, impl == 4);
+      break;
+    case 7:
+    case 8:
+      e = proto_element_loop<false, true>(d, impl == 7);
       break;
     default:
       minimal_forces(0, m.ne, m.conn.data(), m.geom.data(), m.q, d.u.data(), d.f.data());
@@ -548,7 +554,7 @@ void BM_kernel_forces(benchmark::State& state)
       benchmark::Counter(static_cast<double>(d.ne) * static_cast<double>(state.iterations()),
                          benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_kernel_forces)->ArgName("impl")->DenseRange(0, 6)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_kernel_forces)->ArgName("impl")->DenseRange(0, 8)->Unit(benchmark::kMicrosecond);
 
 /// The node update alone (100k mesh, one thread). impl:
 ///  0 a copy of fdem's undamped node loop
@@ -556,6 +562,8 @@ BENCHMARK(BM_kernel_forces)->ArgName("impl")->DenseRange(0, 6)->Unit(benchmark::
 ///    but for the kinetic-energy sum)
 ///  2 1 + the kinetic energy in four partial sums (vectorisable)
 ///  3 the minimal loop's node update
+///  4 the prototype step's node loop: select for a, `omp simd` reduction of
+///    the kinetic energy and of u.f (the strain energy)
 void BM_kernel_nodes(benchmark::State& state)
 {
   const auto impl = state.range(0);
@@ -618,6 +626,25 @@ void BM_kernel_nodes(benchmark::State& state)
         }
       kin = (k[0] + k[1]) + (k[2] + k[3]);
     }
+    else if (impl == 4)
+    {
+      double su = 0;
+#pragma omp simd reduction(+ : kin, su)
+      for (std::int64_t i = 0; i < nd; ++i)
+      {
+        const double vo = v[i];
+        const double acc = -f[i] * minv[i];
+        const double vn = vo + dtbar * acc;
+        a[i] = minv[i] != 0 ? acc : a[i];
+        const double vm = vo + wgt * (vn - vo);
+        kin += 0.5 * mass[i] * vm * vm;
+        su += u[i] * f[i];
+        v[i] = vn;
+        u[i] += dt * vn;
+        f[i] = 0;
+      }
+      kin += su;
+    }
     else
       for (std::int64_t i = 0; i < nd; ++i)
       {
@@ -632,7 +659,7 @@ void BM_kernel_nodes(benchmark::State& state)
       benchmark::Counter(static_cast<double>(d.ne) * static_cast<double>(state.iterations()),
                          benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_kernel_nodes)->ArgName("impl")->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_kernel_nodes)->ArgName("impl")->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
 
 /// A prototype of ExplicitSolver::step() with the recommended changes, same
 /// data and same serial loads/constraints part:
@@ -764,6 +791,24 @@ BENCHMARK(BM_proto_step)
     ->Args({1, 0})
     ->Args({2, 0})
     ->Args({1, 1})
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);
+
+/// The prototype step with other block sizes of the colouring (fdem's
+/// default is 256). Args: block size, OpenMP threads.
+void BM_proto_block_size(benchmark::State& state)
+{
+  const auto bs = static_cast<std::int32_t>(state.range(0));
+  const auto threads = static_cast<int>(state.range(1));
+  const Warmed w;
+  ProtoStep p(*w.model, w.solver, threads);
+  p.d.schedule = element::make_block_schedule(p.d.conn, 3, w.model->mesh.num_nodes(), bs);
+  timed_steps(state, p.d.ne, [&p, threads] { p.step(threads, false); });
+  state.counters["colours"] = p.d.schedule.num_colours();
+}
+BENCHMARK(BM_proto_block_size)
+    ->ArgNames({"block", "omp"})
+    ->ArgsProduct({{64, 256, 1024, 4096}, {1, 2}})
     ->UseRealTime()
     ->Unit(benchmark::kMicrosecond);
 

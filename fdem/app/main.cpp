@@ -55,7 +55,7 @@ int main(int argc, char** argv)
   run->add_option("--out,-o", out_dir, "output folder (created if missing)");
   run->add_option("--threads,-t", threads,
                   "OpenMP threads (default: OMP_NUM_THREADS or the number of cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, 4096));
   run->add_flag("--quiet,-q", quiet, "no progress line");
 
   auto* check = app.add_subcommand("check", "read and check a model without running it");

@@ -71,8 +71,9 @@ bool has_field(const model::Model& m, const char* name)
 
 /// Steps during which the energy error is not judged: the trapezoidal
 /// external work lags the kinetic energy by one step at the start of a
-/// load, so the relative error is O(1) for the first few steps.
-constexpr long startup_steps = 100;
+/// load, so the relative error is O(1) for the first two or three steps
+/// (1, 0.12, 0.05, ... when a load starts from rest).
+constexpr long startup_steps = 5;
 /// Consecutive steps above the threshold that count as a blow-up.
 constexpr int blowup_persistence = 10;
 } // namespace
@@ -82,13 +83,15 @@ RunSummary run(const model::Model& model, const RunOptions& options)
   using clock = std::chrono::steady_clock;
   const auto t_start = clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(clock::now() - t_start).count(); };
+  // The solver first: bad input (an inverted element, a step above the
+  // stable limit) must fail before earlier results are touched.
+  solver::ExplicitSolver solver(model, options.threads);
   std::filesystem::create_directories(options.out_dir);
   // Remove the results of an earlier run so that nothing stale looks current.
   for (const char* f : {"results.xdmf", "results.h5", "history.csv", "energy.csv", "run.json"})
     std::filesystem::remove(options.out_dir / f);
 
   SignalGuard signals;
-  solver::ExplicitSolver solver(model, options.threads);
   const double t_end = model.time.end;
 
   io::XdmfWriter xdmf(options.out_dir);
@@ -183,6 +186,7 @@ RunSummary run(const model::Model& model, const RunOptions& options)
                       (model.time.max_steps > 0 && solver.step_count() >= model.time.max_steps);
     const auto& e = solver.energies();
     const double err = e.error();
+    bool row_written = false, frame_written = false;
 
     // Divergence: a non-finite energy, or an energy error above the limit for
     // several consecutive steps after the start-up transient.
@@ -193,7 +197,9 @@ RunSummary run(const model::Model& model, const RunOptions& options)
       sum.max_energy_error = std::max(sum.max_energy_error, err);
       above = err > model.checks.abort_energy_error ? above + 1 : 0;
     }
-    if (!finite || above >= blowup_persistence)
+    // A run that ends while its energy error is above the limit has blown up
+    // too, however few steps it had.
+    if (!finite || above >= blowup_persistence || (last && above > 0))
     {
       sum.status = "diverged";
       sum.diverged_at_step = solver.station_step();
@@ -210,6 +216,7 @@ RunSummary run(const model::Model& model, const RunOptions& options)
     if (last || ts >= next_history - eps_t || model.output.history_interval <= 0)
     {
       write_rows();
+      row_written = true;
       if (model.output.history_interval > 0)
         next_history = (std::floor(ts / model.output.history_interval + 1e-9) + 1) *
                        model.output.history_interval;
@@ -226,6 +233,7 @@ RunSummary run(const model::Model& model, const RunOptions& options)
                                   model.file, solver.station_step(), ts);
         break;
       }
+      frame_written = true;
       next_field = model.output.field_interval > 0
                        ? (std::floor(ts / model.output.field_interval + 1e-9) + 1) *
                              model.output.field_interval
@@ -247,7 +255,9 @@ RunSummary run(const model::Model& model, const RunOptions& options)
       sum.message = fmt::format("{}: interrupted by signal {} at step {} (t = {:.6g} s); results "
                                 "up to this step were kept",
                                 model.file, g_signal.load(), solver.station_step(), ts);
-      if (!(ts >= next_field - eps_t))
+      if (!row_written)
+        write_rows();
+      if (!frame_written)
         write_frame();
       break;
     }

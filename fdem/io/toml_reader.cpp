@@ -22,9 +22,30 @@ std::string value_text(const toml::node* node)
 {
   if (!node)
     return "(missing)";
-  std::ostringstream os;
-  node->visit([&](auto&& v) { os << v; });
-  std::string s = os.str();
+  std::string s;
+  auto scalar = [](const toml::node& n) -> std::string
+  {
+    if (auto f = n.as_floating_point())
+      return fmt::format("{}", f->get());
+    if (auto i = n.as_integer())
+      return fmt::format("{}", i->get());
+    if (auto b = n.as_boolean())
+      return b->get() ? "true" : "false";
+    if (auto str = n.as_string())
+      return fmt::format("'{}'", str->get());
+    std::ostringstream os;
+    n.visit([&](auto&& v) { os << v; });
+    return os.str();
+  };
+  if (auto a = node->as_array())
+  {
+    s = "[";
+    for (std::size_t i = 0; i < a->size(); ++i)
+      s += (i ? ", " : "") + scalar((*a)[i]);
+    s += "]";
+  }
+  else
+    s = scalar(*node);
   for (auto& c : s)
     if (c == '\n')
       c = ' ';

@@ -144,9 +144,21 @@ Mesh read_gmsh(const std::filesystem::path& path)
         const double a = (p1[0] - p0[0]) * (p2[1] - p0[1]) - (p2[0] - p0[0]) * (p1[1] - p0[1]);
         cw += a < 0 ? 1 : 0;
       }
-      if (2 * cw > static_cast<long>(et.size()))
-        for (std::size_t e = 0; e < et.size(); ++e)
+      const bool flip = 2 * cw > static_cast<long>(et.size());
+      for (std::size_t e = 0; e < et.size(); ++e)
+      {
+        if (flip)
           std::swap(en[3 * e + 1], en[3 * e + 2]);
+        const double* p0 = &coord[3 * pos.at(en[3 * e])];
+        const double* p1 = &coord[3 * pos.at(en[3 * e + 1])];
+        const double* p2 = &coord[3 * pos.at(en[3 * e + 2])];
+        const double a = (p1[0] - p0[0]) * (p2[1] - p0[1]) - (p2[0] - p0[0]) * (p1[1] - p0[1]);
+        if (!(a > 0))
+          throw InputError(fmt::format(
+              "{}: triangle {} (nodes {} {} {}) of surface {} is inverted or degenerate (signed "
+              "area {:.6g}, the surface's other triangles have the opposite orientation)",
+              file, et[e], en[3 * e], en[3 * e + 1], en[3 * e + 2], tag, (flip ? -0.5 : 0.5) * a));
+      }
       elem_tags.insert(elem_tags.end(), et.begin(), et.end());
       elem_nodes.insert(elem_nodes.end(), en.begin(), en.end());
     }

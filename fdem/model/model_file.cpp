@@ -413,6 +413,7 @@ Model read_model(const std::filesystem::path& path)
     const auto t = top.table("time");
     model.time.end = t.positive("end");
     model.time.dt = t.positive("dt", 0.0);
+    model.time.dt_where = io::location(file, t.node("dt"));
     model.time.safety_factor = t.number("safety_factor", 0.9);
     if (!(model.time.safety_factor > 0 && model.time.safety_factor <= 1))
       t.fail("safety_factor", "must lie in (0, 1]");

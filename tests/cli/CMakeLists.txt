@@ -99,19 +99,19 @@ fdem_cli_test(unknown_material 2
               "unknown_material[.]toml:6:[0-9]+: parts.0.[.]material = 'unobtainium': unknown material [(]known: .*aluminium"
               ARGS check ${D}/unknown_material.toml)
 fdem_cli_test(nonpositive_modulus 2
-              "nonpositive_modulus[.]toml:6:[0-9]+: materials[.]rubber[.]E = -5[.]0: must be positive"
+              "nonpositive_modulus[.]toml:6:[0-9]+: materials[.]rubber[.]E = -5: must be positive"
               ARGS check ${D}/nonpositive_modulus.toml)
 fdem_cli_test(nonpositive_density 2
-              "nonpositive_density[.]toml:8:[0-9]+: materials[.]ghost[.]rho = 0[.]0: must be positive"
+              "nonpositive_density[.]toml:8:[0-9]+: materials[.]ghost[.]rho = 0: must be positive"
               ARGS check ${D}/nonpositive_density.toml)
 fdem_cli_test(orthotropic_not_positive_definite 2
-              "orthotropic_nu12[.]toml:10:[0-9]+: materials[.]bad_ply[.]nu12 = 4[.]0: stiffness is not positive definite: nu12.2 must be below E11/E22 = 10"
+              "orthotropic_nu12[.]toml:10:[0-9]+: materials[.]bad_ply[.]nu12 = 4: stiffness is not positive definite: nu12.2 must be below E11/E22 = 10"
               ARGS check ${D}/orthotropic_nu12.toml)
 fdem_cli_test(orthotropic_3d_not_positive_definite 2
               "orthotropic_3d[.]toml:[0-9]+:[0-9]+: materials[.]bad_ply: material 'bad_ply': stiffness is not positive definite: .* = -[0-9.]+ must be positive"
               ARGS check ${D}/orthotropic_3d.toml)
 fdem_cli_test(negative_thickness 2
-              "negative_thickness[.]toml:7:[0-9]+: parts.0.[.]thickness = -1[.]0: must be positive"
+              "negative_thickness[.]toml:7:[0-9]+: parts.0.[.]thickness = -1: must be positive"
               ARGS check ${D}/negative_thickness.toml)
 fdem_cli_test(bad_time_function 2
               "bad_function[.]toml:10:[0-9]+: functions[.]pulse[.]t = .*: times must be strictly increasing"
@@ -122,16 +122,16 @@ fdem_cli_test(load_on_missing_group 2
 # One clockwise triangle among counter-clockwise ones in one surface entity:
 # the reader keeps it, the element set refuses it (centroid (5/3, 1/3)).
 fdem_cli_test(inverted_element 2
-              "tangled[.]msh: element [0-9]+ [(]nodes [0-9]+ [0-9]+ [0-9]+, centroid [(]1[.]66667, 0[.]333333[)][)] is inverted or degenerate: signed area -0[.]5"
+              "tangled[.]msh: triangle 4 [(]nodes 2 6 3[)] of surface 1 is inverted or degenerate [(]signed area -0[.]5"
               ARGS check ${D}/tangled.toml)
-fdem_cli_test(inverted_element_run 2 "tangled[.]msh: element [0-9]+ .* is inverted or degenerate"
+fdem_cli_test(inverted_element_run 2 "tangled[.]msh: triangle 4 .* is inverted or degenerate"
               CLEAN ${FDEM_CLI_OUT}/inverted_element_run
               ARGS run ${D}/tangled.toml --out ${FDEM_CLI_OUT}/inverted_element_run --quiet)
 fdem_cli_test(dt_above_stable_limit 2
-              "dt_too_large[.]toml: time[.]dt = 1e-06 exceeds the stable limit [0-9.e+-]+ s [(]set by element [0-9]+.*use dt <= [0-9.e+-]+ or leave dt out"
+              "dt_too_large[.]toml:[0-9]+:[0-9]+: time[.]dt = 1e-06 exceeds the stable limit [0-9.e+-]+ s [(]set by element [0-9]+.*use dt <= [0-9.e+-]+ or leave dt out"
               ARGS check ${D}/dt_too_large.toml)
 fdem_cli_test(dt_above_stable_limit_run 2
-              "dt_too_large[.]toml: time[.]dt = 1e-06 exceeds the stable limit [0-9.e+-]+ s"
+              "dt_too_large[.]toml:[0-9]+:[0-9]+: time[.]dt = 1e-06 exceeds the stable limit [0-9.e+-]+ s"
               CLEAN ${FDEM_CLI_OUT}/dt_above_stable_limit_run
               ARGS run ${D}/dt_too_large.toml --out ${FDEM_CLI_OUT}/dt_above_stable_limit_run --quiet)
 # Command-line errors are CLI11's own messages (several lines, no "error: ").
@@ -161,14 +161,11 @@ fdem_cli_test(diverged_run 3
 fdem_cli_output_test(diverged_run_outputs cli_diverged_run ${FDEM_CLI_OUT}/diverged_run diverged
                      PROBES tip)
 
-# A blow-up within the first 100 steps (dt = 30x the stable limit, 37 steps)
-# is not detected: the run ends "completed" with exit code 0 although the
-# energy reached 1e231 (fdem/driver/run.cpp ignores the energy error before
-# startup_steps = 100). Disabled until that is fixed; then remove DISABLED.
+# A blow-up within a few dozen steps (dt = 30x the stable limit, 37 steps)
+# must be caught too, also when the run ends before the persistence window.
 fdem_cli_test(diverged_short_run 3 "blowup_short[.]toml: run diverged at step [0-9]+"
               CLEAN ${FDEM_CLI_OUT}/diverged_short_run
               ARGS run ${D}/blowup_short.toml --out ${FDEM_CLI_OUT}/diverged_short_run --quiet)
-set_tests_properties(cli.diverged_short_run PROPERTIES DISABLED TRUE)
 
 # --- An interrupted run: SIGINT after about 1 s (SIGTERM after 0.5 s), exit
 # code 4, complete output. ---
@@ -183,13 +180,11 @@ if(_fdem_py_ok EQUAL 0)
                    $<TARGET_FILE:fdem_cli> ${D}/interrupt.toml ${FDEM_CLI_OUT}/terminated_run
                    --signal TERM --after 0.5)
   set_tests_properties(cli.terminated_run PROPERTIES LABELS cli TIMEOUT 90)
-  # When the interrupted station has just been written as a frame, run.cpp
-  # writes it again (duplicate /step/<i> and XDMF grid). With a frame at
-  # almost every step this happens nearly always. Disabled until fixed.
+  # A frame at almost every step: the interrupted station must not be
+  # written twice (no duplicate /step/<i> or XDMF grid).
   add_test(NAME cli.interrupted_run_frame_each_step
            COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_run.py
                    $<TARGET_FILE:fdem_cli> ${D}/interrupt_frames.toml
                    ${FDEM_CLI_OUT}/interrupted_run_frame_each_step --signal INT --after 0.5)
-  set_tests_properties(cli.interrupted_run_frame_each_step PROPERTIES LABELS cli TIMEOUT 90
-                       DISABLED TRUE)
+  set_tests_properties(cli.interrupted_run_frame_each_step PROPERTIES LABELS cli TIMEOUT 90)
 endif()
