@@ -661,31 +661,164 @@ void BM_kernel_nodes(benchmark::State& state)
 }
 BENCHMARK(BM_kernel_nodes)->ArgName("impl")->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
 
+/// Threading without colours, bitwise equal to the serial loop in element
+/// order for any number of threads T. The elements (in Morton order) are cut
+/// into T contiguous chunks, one per thread. A node belongs to the first
+/// chunk that touches it; a thread adds directly into f at the nodes of its
+/// chunk and stores its contributions to earlier chunks' nodes ("deferred",
+/// a few per interface element) in slots numbered in element order. After
+/// one barrier the slots are added in slot order: every node then receives
+/// its contributions in increasing element order, exactly as in the serial
+/// loop, whatever T.
+struct ChunkPlan
+{
+  int threads = 1;
+  std::vector<std::int32_t> bounds;        // T + 1 element bounds
+  std::vector<std::int32_t> iface_offsets; // T + 1, into iface
+  std::vector<std::int32_t> iface;         // elements with a deferred node, in order
+  std::vector<std::int32_t> iface_slot;    // 3 per interface element: slot or -1 (direct)
+  std::vector<std::int32_t> slot_dof;      // x dof of each slot's node
+  std::vector<double> deferred;            // 2 per slot
+
+  ChunkPlan(const std::vector<std::int32_t>& conn, std::int32_t nn, int t_count) : threads(t_count)
+  {
+    const auto ne = static_cast<std::int32_t>(conn.size() / 3);
+    for (int t = 0; t <= threads; ++t)
+      bounds.push_back(static_cast<std::int32_t>(static_cast<std::int64_t>(ne) * t / threads));
+    std::vector<std::int32_t> first(static_cast<std::size_t>(nn), -1);
+    for (int t = 0; t < threads; ++t)
+      for (std::int32_t e = bounds[t]; e < bounds[t + 1]; ++e)
+        for (int k = 0; k < 3; ++k)
+          if (first[conn[3 * e + k]] < 0)
+            first[conn[3 * e + k]] = t;
+    iface_offsets.push_back(0);
+    for (int t = 0; t < threads; ++t)
+    {
+      for (std::int32_t e = bounds[t]; e < bounds[t + 1]; ++e)
+      {
+        std::array<std::int32_t, 3> sl{-1, -1, -1};
+        bool any = false;
+        for (int k = 0; k < 3; ++k)
+          if (const std::int32_t n = conn[3 * e + k]; first[n] < t)
+          {
+            sl[k] = static_cast<std::int32_t>(slot_dof.size());
+            slot_dof.push_back(2 * n);
+            any = true;
+          }
+        if (any)
+        {
+          iface.push_back(e);
+          iface_slot.insert(iface_slot.end(), sl.begin(), sl.end());
+        }
+      }
+      iface_offsets.push_back(static_cast<std::int32_t>(iface.size()));
+    }
+    deferred.assign(2 * slot_dof.size(), 0.0);
+  }
+};
+
+/// The six nodal forces of element e (one stiffness), fx0 fy0 fx1 fy1 fx2 fy2.
+inline std::array<double, 6> tri3_contrib(std::int32_t e, const std::int32_t* __restrict conn,
+                                          const double* __restrict geom,
+                                          const std::array<double, 6>& q,
+                                          const double* __restrict u)
+{
+  const std::int32_t n0 = conn[3 * e], n1 = conn[3 * e + 1], n2 = conn[3 * e + 2];
+  const double* g = geom + 5 * static_cast<std::size_t>(e);
+  const double b0 = g[0], b1 = g[1], b2 = -g[0] - g[1];
+  const double c0 = g[2], c1 = g[3], c2 = -g[2] - g[3];
+  const double vol = g[4];
+  const double ux0 = u[2 * n0], uy0 = u[2 * n0 + 1];
+  const double ux1 = u[2 * n1], uy1 = u[2 * n1 + 1];
+  const double ux2 = u[2 * n2], uy2 = u[2 * n2 + 1];
+  const double exx = b0 * ux0 + b1 * ux1 + b2 * ux2;
+  const double eyy = c0 * uy0 + c1 * uy1 + c2 * uy2;
+  const double gxy = c0 * ux0 + c1 * ux1 + c2 * ux2 + b0 * uy0 + b1 * uy1 + b2 * uy2;
+  const double vx = vol * (q[0] * exx + q[1] * eyy + q[2] * gxy);
+  const double vy = vol * (q[1] * exx + q[3] * eyy + q[4] * gxy);
+  const double vs = vol * (q[2] * exx + q[4] * eyy + q[5] * gxy);
+  return {b0 * vx + c0 * vs, c0 * vy + b0 * vs, b1 * vx + c1 * vs,
+          c1 * vy + b1 * vs, b2 * vx + c2 * vs, c2 * vy + b2 * vs};
+}
+
+/// f += f_int of the elements [e0, e1) of chunk `t` of `plan`.
+void chunk_forces(const ChunkPlan& plan, int t, const std::int32_t* __restrict conn,
+                  const double* __restrict geom, const std::array<double, 6>& qa,
+                  const double* __restrict u, double* __restrict f, double* __restrict deferred)
+{
+  const std::array<double, 6> q = qa;
+  auto direct = [&](std::int32_t e0, std::int32_t e1)
+  {
+    for (std::int32_t e = e0; e < e1; ++e)
+    {
+      const auto c = tri3_contrib(e, conn, geom, q, u);
+      for (int k = 0; k < 3; ++k)
+      {
+        const std::int32_t n = conn[3 * e + k];
+        f[2 * n] += c[2 * k];
+        f[2 * n + 1] += c[2 * k + 1];
+      }
+    }
+  };
+  std::int32_t e = plan.bounds[t];
+  for (std::int32_t i = plan.iface_offsets[t]; i < plan.iface_offsets[t + 1]; ++i)
+  {
+    const std::int32_t ie = plan.iface[i];
+    direct(e, ie);
+    const auto c = tri3_contrib(ie, conn, geom, q, u);
+    for (int k = 0; k < 3; ++k)
+    {
+      const std::int32_t n = conn[3 * ie + k], sl = plan.iface_slot[3 * i + k];
+      if (sl < 0)
+      {
+        f[2 * n] += c[2 * k];
+        f[2 * n + 1] += c[2 * k + 1];
+      }
+      else
+      {
+        deferred[2 * sl] = c[2 * k];
+        deferred[2 * sl + 1] = c[2 * k + 1];
+      }
+    }
+    e = ie + 1;
+  }
+  direct(e, plan.bounds[t + 1]);
+}
+
 /// A prototype of ExplicitSolver::step() with the recommended changes, same
 /// data and same serial loads/constraints part:
 ///  - the element kernel without the strain energy and with the stiffness
 ///    held in registers (one section);
 ///  - the strain energy 1/2 u.f_int summed in the node loop instead;
 ///  - the node loop vectorised: the store of a made a select and the
-///    kinetic / strain sums an `omp simd` reduction.
-/// `natural`: the element loop in element order (one thread only).
+///    kinetic / strain sums an `omp simd` reduction; no barrier after it.
+/// Element orders: fdem's colours, natural (one thread), or the chunks of
+/// ChunkPlan (3 synchronisation points per step instead of colours + 3).
+enum class Order
+{
+  colour = 0,
+  natural = 1,
+  chunks = 2
+};
+
 struct ProtoStep
 {
   const model::Model& model;
   FdemLike d;
+  ChunkPlan plan;
   double dt, dtbar, w = 0.5;
   std::vector<double> slots;
   std::vector<double> load_prev, react_prev;
   double work = 0, strain = 0, kinetic = 0;
 
   ProtoStep(const model::Model& m, const solver::ExplicitSolver& s, int threads)
-      : model(m), d(s, m), dt(s.next_dt()), dtbar(s.next_dt()),
-        slots(2 * static_cast<std::size_t>(threads), 0.0), load_prev(m.loads.size(), 0.0),
-        react_prev(m.constraints.size(), 0.0)
+      : model(m), d(s, m), plan(d.conn, s.num_nodes(), threads), dt(s.next_dt()),
+        dtbar(s.next_dt()), slots(2 * static_cast<std::size_t>(threads), 0.0),
+        load_prev(m.loads.size(), 0.0), react_prev(m.constraints.size(), 0.0)
   {
   }
 
-  void step(int threads, bool natural)
+  void step(int threads, Order order)
   {
     const auto nd = static_cast<std::int64_t>(d.u.size());
     const auto& sch = d.schedule;
@@ -693,9 +826,17 @@ struct ProtoStep
     double load_energy = 0, k_correction = 0;
 #pragma omp parallel num_threads(threads) if (threads > 1)
     {
-      if (natural)
+      const int tid = omp_get_thread_num(), nt = omp_get_num_threads();
+      if (order == Order::natural)
         proto_forces<false, true>(0, d.ne, d.conn.data(), d.geom.data(), d.sec.data(),
                                   d.qtab.data(), d.q0, d.u.data(), d.f.data());
+      else if (order == Order::chunks)
+      {
+        if (nt == plan.threads)
+          chunk_forces(plan, tid, d.conn.data(), d.geom.data(), d.q0, d.u.data(), d.f.data(),
+                       plan.deferred.data());
+#pragma omp barrier
+      }
       else
         for (int c = 0; c < sch.num_colours(); ++c)
         {
@@ -710,6 +851,12 @@ struct ProtoStep
         }
 #pragma omp single
       {
+        if (order == Order::chunks)
+          for (std::size_t sl = 0; sl < plan.slot_dof.size(); ++sl)
+          {
+            d.f[plan.slot_dof[sl]] += plan.deferred[2 * sl];
+            d.f[plan.slot_dof[sl] + 1] += plan.deferred[2 * sl + 1];
+          }
         // As in ExplicitSolver::step(), plus the load term of the strain energy.
         for (std::size_t i = 0; i < model.loads.size(); ++i)
         {
@@ -734,7 +881,6 @@ struct ProtoStep
           d.a[c.dof] = acc;
         }
       }
-      const int tid = omp_get_thread_num(), nt = omp_get_num_threads();
       // Static split of the dofs in multiples of 8 (whole cache lines).
       const std::int64_t chunk = (nd / nt + 7) / 8 * 8;
       const std::int64_t i0 = std::min(nd, tid * chunk), i1 = std::min(nd, i0 + chunk);
@@ -772,25 +918,37 @@ struct ProtoStep
 };
 
 /// The prototype step. Args: OpenMP threads; order 0 = fdem's colour order,
-/// 1 = natural element order (one thread).
+/// 1 = natural element order (one thread), 2 = ChunkPlan. For the chunks
+/// the counter `bitwise` is 1 if 20 steps on T threads reproduce the serial
+/// loop (natural order) bit for bit.
 void BM_proto_step(benchmark::State& state)
 {
   const auto threads = static_cast<int>(state.range(0));
-  const bool natural = state.range(1) == 1;
+  const auto order = static_cast<Order>(state.range(1));
   const Warmed w;
+  if (order == Order::chunks)
+  {
+    ProtoStep serial(*w.model, w.solver, 1), par(*w.model, w.solver, threads);
+    for (int i = 0; i < 20; ++i)
+    {
+      serial.step(1, Order::natural);
+      par.step(threads, Order::chunks);
+    }
+    state.counters["bitwise"] = serial.d.u == par.d.u && serial.d.v == par.d.v ? 1 : 0;
+    state.counters["iface_elems"] = static_cast<double>(par.plan.iface.size());
+    state.counters["slots"] = static_cast<double>(par.plan.slot_dof.size());
+  }
   ProtoStep p(*w.model, w.solver, threads);
-  timed_steps(state, p.d.ne, [&p, threads, natural] { p.step(threads, natural); });
+  timed_steps(state, p.d.ne, [&p, threads, order] { p.step(threads, order); });
   if (!std::isfinite(p.strain + p.kinetic))
     state.SkipWithError("prototype diverged");
-  state.counters["updates/s"] =
-      benchmark::Counter(static_cast<double>(p.d.ne) * static_cast<double>(state.iterations()),
-                         benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_proto_step)
-    ->ArgNames({"omp", "natural"})
+    ->ArgNames({"omp", "order"})
     ->Args({1, 0})
     ->Args({2, 0})
     ->Args({1, 1})
+    ->Args({2, 2})
     ->UseRealTime()
     ->Unit(benchmark::kMicrosecond);
 
@@ -803,7 +961,7 @@ void BM_proto_block_size(benchmark::State& state)
   const Warmed w;
   ProtoStep p(*w.model, w.solver, threads);
   p.d.schedule = element::make_block_schedule(p.d.conn, 3, w.model->mesh.num_nodes(), bs);
-  timed_steps(state, p.d.ne, [&p, threads] { p.step(threads, false); });
+  timed_steps(state, p.d.ne, [&p, threads] { p.step(threads, Order::colour); });
   state.counters["colours"] = p.d.schedule.num_colours();
 }
 BENCHMARK(BM_proto_block_size)
@@ -850,8 +1008,8 @@ void BM_interleaved(benchmark::State& state)
     run(1, [&] { f2.step(); });
     run(2, [&] { minimal_step(m1, 1); });
     run(3, [&] { minimal_step(m2, 2); });
-    run(4, [&] { p1.step(1, false); });
-    run(5, [&] { p2.step(2, false); });
+    run(4, [&] { p1.step(1, Order::natural); });
+    run(5, [&] { p2.step(2, Order::chunks); });
   }
   std::array<double, 6> r{};
   for (std::size_t i = 0; i < t.size(); ++i)

@@ -74,6 +74,10 @@ bool has_field(const model::Model& m, const char* name)
 /// load, so the relative error is O(1) for the first two or three steps
 /// (1, 0.12, 0.05, ... when a load starts from rest).
 constexpr long startup_steps = 5;
+/// The largest energy error reported in run.json is taken from this station
+/// on, when the relative error of the start-up has decayed (it falls like
+/// 1/n from a load start).
+constexpr long report_from_step = 100;
 /// Consecutive steps above the threshold that count as a blow-up.
 constexpr int blowup_persistence = 10;
 } // namespace
@@ -192,9 +196,10 @@ RunSummary run(const model::Model& model, const RunOptions& options)
     // several consecutive steps after the start-up transient.
     const bool finite =
         std::isfinite(e.kinetic) && std::isfinite(e.strain) && std::isfinite(e.external_work);
+    if (solver.station_step() >= report_from_step && finite)
+      sum.max_energy_error = std::max(sum.max_energy_error, err);
     if (solver.station_step() >= startup_steps && finite)
     {
-      sum.max_energy_error = std::max(sum.max_energy_error, err);
       above = err > model.checks.abort_energy_error ? above + 1 : 0;
     }
     // A run that ends while its energy error is above the limit has blown up
