@@ -1,4 +1,8 @@
 cmake_minimum_required(VERSION 3.25)
+# Flags of the "Developer" build type; must be set before project() so that
+# CMake initialises CMAKE_<LANG>_FLAGS_DEVELOPER from them.
+set(CMAKE_CXX_FLAGS_DEVELOPER_INIT "-O2 -g")
+set(CMAKE_C_FLAGS_DEVELOPER_INIT "-O2 -g")
 project(fdem VERSION 0.1.0 LANGUAGES C CXX
   DESCRIPTION "Combined finite/discrete element analysis of impact damage in composite laminates")
 

@@ -558,9 +558,10 @@ BENCHMARK(BM_kernel_forces)->ArgName("impl")->DenseRange(0, 8)->Unit(benchmark::
 
 /// The node update alone (100k mesh, one thread). impl:
 ///  0 a copy of fdem's undamped node loop
-///  1 the same with the conditional store of a made a select (vectorisable
-///    but for the kinetic-energy sum)
-///  2 1 + the kinetic energy in four partial sums (vectorisable)
+///  1 the same with the conditional store of a made a select (still not
+///    vectorised: the kinetic-energy sum is an ordered reduction)
+///  2 1 + the kinetic energy in four partial sums (GCC 12 does not
+///    vectorise this either)
 ///  3 the minimal loop's node update
 ///  4 the prototype step's node loop: select for a, `omp simd` reduction of
 ///    the kinetic energy and of u.f (the strain energy)
@@ -786,7 +787,8 @@ void chunk_forces(const ChunkPlan& plan, int t, const std::int32_t* __restrict c
 }
 
 /// A prototype of ExplicitSolver::step() with the recommended changes, same
-/// data and same serial loads/constraints part:
+/// data and the same serial loads/constraints part (for fixed dofs, which
+/// is all the benchmark model has):
 ///  - the element kernel without the strain energy and with the stiffness
 ///    held in registers (one section);
 ///  - the strain energy 1/2 u.f_int summed in the node loop instead;
@@ -971,11 +973,13 @@ BENCHMARK(BM_proto_block_size)
     ->Unit(benchmark::kMicrosecond);
 
 /// The speed-up comparison made robust to other processes: the fdem step,
-/// the minimal loop and the prototype, each on 1 and 2 threads, on the 100k
-/// mesh (45 deg), run in turns of `turn` steps so that all six see the same
-/// background load; each step is timed and the medians compared. Counters:
-/// element-updates/s of the median step, the 2-thread speed-ups (x) and the
-/// ratios of the speed-ups to the minimal loop's (target >= 0.9).
+/// the minimal loop and the prototype step, on 1 and 2 threads, on the 100k
+/// mesh (45 deg), run in turns of `turn` steps so that all of them see the
+/// same background load; each step is timed and the medians compared.
+/// Counters (element-updates/s of the median step): fdem1/2, min1/2, pcol1/2
+/// (prototype, colour order), pnat1 (prototype, natural order) and pchk2
+/// (prototype, ChunkPlan); the 2-thread speed-ups (_x; pchk_x = pchk2 /
+/// pnat1) and their ratios to the minimal loop's (target >= 0.9).
 void BM_interleaved(benchmark::State& state)
 {
   constexpr int turn = 10;
@@ -989,8 +993,8 @@ void BM_interleaved(benchmark::State& state)
     minimal_step(m1, 1);
     minimal_step(m2, 2);
   }
-  ProtoStep p1(*model, f1, 1), p2(*model, f1, 2);
-  std::array<std::vector<double>, 6> t;
+  ProtoStep pc1(*model, f1, 1), pc2(*model, f1, 2), pn1(*model, f1, 1), pk2(*model, f1, 2);
+  std::array<std::vector<double>, 8> t;
   auto run = [&t](std::size_t i, auto&& step)
   {
     using clock = std::chrono::steady_clock;
@@ -1008,10 +1012,12 @@ void BM_interleaved(benchmark::State& state)
     run(1, [&] { f2.step(); });
     run(2, [&] { minimal_step(m1, 1); });
     run(3, [&] { minimal_step(m2, 2); });
-    run(4, [&] { p1.step(1, Order::natural); });
-    run(5, [&] { p2.step(2, Order::chunks); });
+    run(4, [&] { pc1.step(1, Order::colour); });
+    run(5, [&] { pc2.step(2, Order::colour); });
+    run(6, [&] { pn1.step(1, Order::natural); });
+    run(7, [&] { pk2.step(2, Order::chunks); });
   }
-  std::array<double, 6> r{};
+  std::array<double, 8> r{};
   for (std::size_t i = 0; i < t.size(); ++i)
   {
     auto& v = t[i];
@@ -1020,10 +1026,12 @@ void BM_interleaved(benchmark::State& state)
   }
   auto& c = state.counters;
   c["fdem1"] = r[0], c["fdem2"] = r[1], c["min1"] = r[2], c["min2"] = r[3];
-  c["proto1"] = r[4], c["proto2"] = r[5];
-  c["fdem_x"] = r[1] / r[0], c["min_x"] = r[3] / r[2], c["proto_x"] = r[5] / r[4];
-  c["fdem_x/min_x"] = c["fdem_x"] / c["min_x"];
-  c["proto_x/min_x"] = c["proto_x"] / c["min_x"];
+  c["pcol1"] = r[4], c["pcol2"] = r[5], c["pnat1"] = r[6], c["pchk2"] = r[7];
+  const double min_x = r[3] / r[2];
+  c["min_x"] = min_x;
+  c["fdem_x"] = r[1] / r[0], c["fdem_x/min_x"] = r[1] / r[0] / min_x;
+  c["pcol_x"] = r[5] / r[4], c["pcol_x/min_x"] = r[5] / r[4] / min_x;
+  c["pchk_x"] = r[7] / r[6], c["pchk_x/min_x"] = r[7] / r[6] / min_x;
 }
 BENCHMARK(BM_interleaved)->UseRealTime()->MinTime(2.0)->Unit(benchmark::kMillisecond);
 
@@ -1184,12 +1192,14 @@ private:
     for (const int angle : {0, 45})
       rows.push_back({"fdem step, angle " + std::to_string(angle),
                       find(step_key(big_mesh, angle, 1)), find(step_key(big_mesh, angle, 2))});
-    rows.push_back({"prototype step (colour order)", find("BM_proto_step/omp:1/natural:0"),
-                    find("BM_proto_step/omp:2/natural:0")});
-    rows.push_back(
-        {"prototype step (natural order)", find("BM_proto_step/omp:1/natural:1"), nullptr});
+    rows.push_back({"prototype, colour order", find("BM_proto_step/omp:1/order:0"),
+                    find("BM_proto_step/omp:2/order:0")});
+    rows.push_back({"prototype, natural / chunks", find("BM_proto_step/omp:1/order:1"),
+                    find("BM_proto_step/omp:2/order:2")});
     for (const char* counter : {"updates/s", "p50_updates/s"})
     {
+      if (!m1 || !m2)
+        break;
       const double min_speedup = rate(m2, counter) / rate(m1, counter);
       std::snprintf(buf, sizeof buf,
                     "  [%s] minimal loop: 1 thread %.1f M/s, 2 threads %.1f M/s, speed-up %.2f\n",
@@ -1212,12 +1222,15 @@ private:
     if (const Entry* e = find("BM_interleaved/"))
     {
       std::snprintf(buf, sizeof buf,
-                    "  [interleaved, p50] 1 thread: fdem %.1f, minimal %.1f, prototype %.1f M/s; "
-                    "speed-ups: fdem %.2f, minimal %.2f, prototype %.2f; fdem/minimal %.0f %%, "
-                    "prototype/minimal %.0f %% (target 90 %%)\n",
-                    rate(e, "fdem1") * 1e-6, rate(e, "min1") * 1e-6, rate(e, "proto1") * 1e-6,
-                    rate(e, "fdem_x"), rate(e, "min_x"), rate(e, "proto_x"),
-                    100 * rate(e, "fdem_x/min_x"), 100 * rate(e, "proto_x/min_x"));
+                    "  [interleaved, p50] 1 thread: fdem %.1f, minimal %.1f, prototype colour "
+                    "%.1f, natural %.1f M/s\n"
+                    "  [interleaved, p50] 2-thread speed-ups: minimal %.2f; fdem %.2f = %.0f %%; "
+                    "prototype colour %.2f = %.0f %%; prototype chunks %.2f = %.0f %% of "
+                    "minimal's (target 90 %%)\n",
+                    rate(e, "fdem1") * 1e-6, rate(e, "min1") * 1e-6, rate(e, "pcol1") * 1e-6,
+                    rate(e, "pnat1") * 1e-6, rate(e, "min_x"), rate(e, "fdem_x"),
+                    100 * rate(e, "fdem_x/min_x"), rate(e, "pcol_x"), 100 * rate(e, "pcol_x/min_x"),
+                    rate(e, "pchk_x"), 100 * rate(e, "pchk_x/min_x"));
       out << buf;
     }
     for (const int angle : {0, 45})

@@ -5,13 +5,8 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-# Flags of the Developer build type (used by the generator expressions below).
-set(CMAKE_CXX_FLAGS_DEVELOPER "-O2 -g" CACHE STRING "Developer build flags")
-set(CMAKE_C_FLAGS_DEVELOPER "-O2 -g" CACHE STRING "Developer build flags")
-set(CMAKE_EXE_LINKER_FLAGS_DEVELOPER "" CACHE STRING "")
-set(CMAKE_SHARED_LINKER_FLAGS_DEVELOPER "" CACHE STRING "")
-mark_as_advanced(CMAKE_CXX_FLAGS_DEVELOPER CMAKE_C_FLAGS_DEVELOPER
-  CMAKE_EXE_LINKER_FLAGS_DEVELOPER CMAKE_SHARED_LINKER_FLAGS_DEVELOPER)
+# The Developer build type: -O2 -g (set before project() in the top-level
+# CMakeLists.txt), strict warnings as errors and libstdc++ assertions below.
 
 option(FDEM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FDEM_NATIVE "Optimise for the build machine (-march=native)" OFF)

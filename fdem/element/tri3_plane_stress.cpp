@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
 
 namespace fdem::element
 {
@@ -53,18 +54,23 @@ void Tri3PlaneStress::build(std::span<const double> x, std::span<const std::int3
     g[3] = (x0 - x2) / two_a; // dN1/dy
     g[4] = 0.5 * two_a * sections_[section_[e]].thickness;
   }
+  uniform_ = std::all_of(section_.begin(), section_.end(), [](std::int32_t v) { return v == 0; });
   schedule_ = make_block_schedule(conn_, 3, num_nodes_, block_size);
 }
 
 namespace
 {
 /// Internal forces of the elements [e0, e1): gather, compute, scatter.
-template <bool Energy>
+/// With `Uniform`, every element has section 0 and its stiffness stays in
+/// registers instead of being looked up per element.
+template <bool Energy, bool Uniform>
 double tri3_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __restrict conn,
                    const double* __restrict geom, const std::int32_t* __restrict sec,
-                   const double* __restrict qtab, const double* __restrict u, double* __restrict f)
+                   const double* __restrict qtab, const double* __restrict u,
+                   double* __restrict f)
 {
   double energy = 0;
+  const double q0 = qtab[0], q1 = qtab[1], q2 = qtab[2], q3 = qtab[3], q4 = qtab[4], q5 = qtab[5];
   for (std::int32_t e = e0; e < e1; ++e)
   {
     const std::int32_t n0 = conn[3 * e], n1 = conn[3 * e + 1], n2 = conn[3 * e + 2];
@@ -78,10 +84,15 @@ double tri3_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __restr
     const double exx = b0 * ux0 + b1 * ux1 + b2 * ux2;
     const double eyy = c0 * uy0 + c1 * uy1 + c2 * uy2;
     const double gxy = c0 * ux0 + c1 * ux1 + c2 * ux2 + b0 * uy0 + b1 * uy1 + b2 * uy2;
-    const double* q = qtab + 6 * sec[e];
-    const double sxx = q[0] * exx + q[1] * eyy + q[2] * gxy;
-    const double syy = q[1] * exx + q[3] * eyy + q[4] * gxy;
-    const double sxy = q[2] * exx + q[4] * eyy + q[5] * gxy;
+    double Q11 = q0, Q12 = q1, Q16 = q2, Q22 = q3, Q26 = q4, Q66 = q5;
+    if constexpr (!Uniform)
+    {
+      const double* q = qtab + 6 * sec[e];
+      Q11 = q[0], Q12 = q[1], Q16 = q[2], Q22 = q[3], Q26 = q[4], Q66 = q[5];
+    }
+    const double sxx = Q11 * exx + Q12 * eyy + Q16 * gxy;
+    const double syy = Q12 * exx + Q22 * eyy + Q26 * gxy;
+    const double sxy = Q16 * exx + Q26 * eyy + Q66 * gxy;
     if constexpr (Energy)
       energy += 0.5 * vol * (sxx * exx + syy * eyy + sxy * gxy);
     const double vx = vol * sxx, vy = vol * syy, vs = vol * sxy;
@@ -111,12 +122,15 @@ void Tri3PlaneStress::add_internal_forces(std::span<const double> u, std::span<d
     {
       const std::int32_t blk = schedule_.blocks[i];
       const std::int32_t e0 = blk * bs, e1 = std::min(ne, e0 + bs);
+      const auto args = std::make_tuple(e0, e1, conn_.data(), geom_.data(), section_.data(),
+                                        qtab_.data(), u.data(), f.data());
       if (energy)
-        e_local += tri3_forces<true>(e0, e1, conn_.data(), geom_.data(), section_.data(),
-                                     qtab_.data(), u.data(), f.data());
+        e_local += uniform_ ? std::apply(tri3_forces<true, true>, args)
+                            : std::apply(tri3_forces<true, false>, args);
+      else if (uniform_)
+        std::apply(tri3_forces<false, true>, args);
       else
-        tri3_forces<false>(e0, e1, conn_.data(), geom_.data(), section_.data(), qtab_.data(),
-                           u.data(), f.data());
+        std::apply(tri3_forces<false, false>, args);
     }
   }
   if (energy)

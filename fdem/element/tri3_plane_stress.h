@@ -85,6 +85,7 @@ private:
   std::vector<double> qtab_;          ///< 6 per section: Q11 Q12 Q16 Q22 Q26 Q66
   std::vector<Section> sections_;
   BlockSchedule schedule_;
+  bool uniform_ = false; ///< every element has section 0 (kernel fast path)
 };
 
 } // namespace fdem::element

@@ -117,14 +117,16 @@ void ExplicitSolver::step(double t_stop)
   const double tn = t_;
   const std::size_t nd = u_.size();
   std::fill(slots_.begin(), slots_.end(), 0.0);
-  double k_correction = 0;
+  double k_correction = 0, load_uf = 0;
   const std::span<double> s_strain(slots_.data(), threads_);
   double* s_kin = slots_.data() + threads_;
   double* s_diss = slots_.data() + 2 * threads_;
 
 #pragma omp parallel num_threads(threads_) if (threads_ > 1)
   {
-    elements_.add_internal_forces(u_, f_, true, s_strain);
+    // The strain energy 1/2 u_n.K.u_n comes from the node loop as
+    // 1/2 u_n.f_int (f holds f_int - f_ext there; the loads are added back).
+    elements_.add_internal_forces(u_, f_, false, s_strain);
 
 #pragma omp single
     {
@@ -136,6 +138,7 @@ void ExplicitSolver::step(double t_stop)
         const auto& l = model.loads[i];
         const double F = l.value * model.functions[l.function](tn);
         f_[l.dof] -= F;
+        load_uf += u_[l.dof] * F;
         work += 0.5 * dt_old * v_[l.dof] * (load_prev_[i] + F);
         load_prev_[i] = F;
       }
@@ -161,8 +164,10 @@ void ExplicitSolver::step(double t_stop)
       energy_.external_work += work;
     }
 
-    const int tid = omp_get_thread_num();
-    double kin = 0, diss = 0;
+    // Each thread updates its own contiguous range of dofs (whole cache
+    // lines); the loop vectorises, and no barrier is needed after it.
+    const int tid = omp_get_thread_num(), nt = omp_get_num_threads();
+    double kin = 0, diss = 0, uf = 0;
     const double* __restrict minv = minv_.data();
     const double* __restrict mass = mass_.data();
     double* __restrict f = f_.data();
@@ -170,20 +175,22 @@ void ExplicitSolver::step(double t_stop)
     double* __restrict u = u_.data();
     double* __restrict a = a_.data();
     const auto nd_i = static_cast<std::int64_t>(nd);
+    const std::int64_t chunk = (nd_i / nt + 8) / 8 * 8;
+    const std::int64_t i0 = std::min(nd_i, tid * chunk), i1 = std::min(nd_i, i0 + chunk);
     if (alpha > 0)
     {
-#pragma omp for schedule(static)
-      for (std::int64_t i = 0; i < nd_i; ++i)
+#pragma omp simd reduction(+ : kin, diss, uf)
+      for (std::int64_t i = i0; i < i1; ++i)
       {
         const double vo = v[i];
         const double al = minv[i] != 0 ? alpha : 0.0;
         const double acc = -f[i] * minv[i] - al * vo;
         const double vn = vo + dtbar * acc;
-        if (minv[i] != 0)
-          a[i] = acc;
+        a[i] = minv[i] != 0 ? acc : a[i];
         const double vm = vo + w * (vn - vo);
         kin += 0.5 * mass[i] * vm * vm;
         diss += dtbar * al * mass[i] * vo * vm;
+        uf += u[i] * f[i];
         v[i] = vn;
         u[i] += dt * vn;
         f[i] = 0;
@@ -191,28 +198,30 @@ void ExplicitSolver::step(double t_stop)
     }
     else
     {
-#pragma omp for schedule(static)
-      for (std::int64_t i = 0; i < nd_i; ++i)
+#pragma omp simd reduction(+ : kin, uf)
+      for (std::int64_t i = i0; i < i1; ++i)
       {
         const double vo = v[i];
         const double acc = -f[i] * minv[i];
         const double vn = vo + dtbar * acc;
-        if (minv[i] != 0)
-          a[i] = acc;
+        a[i] = minv[i] != 0 ? acc : a[i];
         const double vm = vo + w * (vn - vo);
         kin += 0.5 * mass[i] * vm * vm;
+        uf += u[i] * f[i];
         v[i] = vn;
         u[i] += dt * vn;
         f[i] = 0;
       }
     }
+    s_strain[tid] = uf;
     s_kin[tid] = kin;
     s_diss[tid] = diss;
   }
 
-  double strain = 0, kin = k_correction, diss = 0;
+  double uf = load_uf, kin = k_correction, diss = 0;
   for (int t = 0; t < threads_; ++t)
-    strain += s_strain[t], kin += s_kin[t], diss += s_diss[t];
+    uf += s_strain[t], kin += s_kin[t], diss += s_diss[t];
+  const double strain = 0.5 * uf;
   energy_.strain = strain;
   energy_.kinetic = kin;
   energy_.dissipated += diss;
