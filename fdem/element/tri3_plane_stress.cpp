@@ -66,8 +66,7 @@ namespace
 template <bool Energy, bool Uniform>
 double tri3_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __restrict conn,
                    const double* __restrict geom, const std::int32_t* __restrict sec,
-                   const double* __restrict qtab, const double* __restrict u,
-                   double* __restrict f)
+                   const double* __restrict qtab, const double* __restrict u, double* __restrict f)
 {
   double energy = 0;
   const double q0 = qtab[0], q1 = qtab[1], q2 = qtab[2], q3 = qtab[3], q4 = qtab[4], q5 = qtab[5];

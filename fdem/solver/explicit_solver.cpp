@@ -40,8 +40,8 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
     throw InputError(fmt::format(
         "{}: time.dt = {:.6g} exceeds the stable limit {:.6g} s (set by element {}, effective "
         "length {:.4g} mm, wave speed {:.4g} mm/s); use dt <= {:.6g} or leave dt out",
-        model.time.dt_where.empty() ? model.file : model.time.dt_where, dt_user_, stable_.dt, stable_.cell, stable_.length, stable_.wave_speed,
-        stable_.dt));
+        model.time.dt_where.empty() ? model.file : model.time.dt_where, dt_user_, stable_.dt,
+        stable_.cell, stable_.length, stable_.wave_speed, stable_.dt));
   choose_dt();
 
   // Prescribed velocities hold from the start: v_{-1/2} is the prescribed value.
