@@ -3,6 +3,7 @@
 #include "core/error.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <cmath>
 #include <filesystem>
@@ -39,10 +40,10 @@ std::string value_text(const toml::node* node)
   };
   if (auto a = node->as_array())
   {
-    s = "[";
-    for (std::size_t i = 0; i < a->size(); ++i)
-      s += (i ? ", " : "") + scalar((*a)[i]);
-    s += "]";
+    std::vector<std::string> items;
+    for (const auto& e : *a)
+      items.push_back(scalar(e));
+    s = fmt::format("[{}]", fmt::join(items, ", "));
   }
   else
     s = scalar(*node);
