@@ -13,6 +13,8 @@ add_library(fdem
   mesh/mesh.cpp
   model/model_file.cpp
   model/time_function.cpp
+  mesh/bodies.cpp
+  contact/penalty_contact.cpp
   solver/explicit_solver.cpp
 )
 add_library(fdem::fdem ALIAS fdem)

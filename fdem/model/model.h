@@ -2,6 +2,7 @@
 /// A model resolved to mesh indices: what the solver needs, nothing of the
 /// file it came from except names for messages and output.
 
+#include "contact/penalty_contact.h"
 #include "element/tri3_plane_stress.h"
 #include "mesh/mesh.h"
 #include "model/time_function.h"
@@ -68,6 +69,13 @@ struct CheckSettings
   double abort_energy_error = 0.5; ///< energy_error that counts as a blow-up
 };
 
+/// Contact between two discrete bodies (or a body with itself).
+struct ContactPair
+{
+  std::int32_t body_a = 0, body_b = 0;
+  contact::ContactLaw law;
+};
+
 struct Model
 {
   std::string file; ///< model file, for messages
@@ -75,6 +83,12 @@ struct Model
   mesh::Mesh mesh; ///< reordered for locality
   std::vector<element::Section> sections;
   std::vector<std::int32_t> section_of_cell;
+  /// Discrete bodies: names, and the body of every cell. Nodes of different
+  /// bodies never coincide (the reader separates them). Parts that name no
+  /// body form the body "continuum".
+  std::vector<std::string> bodies = {"continuum"};
+  std::vector<std::int32_t> body_of_cell;
+  std::vector<ContactPair> contacts;
   std::vector<TimeFunction> functions; ///< functions[0] is the constant 1
   std::vector<DofLoad> loads;
   std::vector<DofConstraint> constraints;

@@ -3,6 +3,7 @@
 #include "core/error.h"
 #include "io/toml_reader.h"
 #include "material/material_library.h"
+#include "mesh/bodies.h"
 #include "mesh/gmsh_reader.h"
 
 #include <fmt/format.h>
@@ -146,7 +147,6 @@ Model read_model(const std::filesystem::path& path)
     model.mesh = mesh::read_gmsh(mp);
     mesh::reorder_for_locality(model.mesh);
   }
-  const std::int32_t nn = model.mesh.num_nodes();
   const std::int32_t nc = model.mesh.num_cells();
 
   // Materials: the library, then the model's own.
@@ -167,50 +167,91 @@ Model read_model(const std::filesystem::path& path)
       model.functions.push_back(parse_function(fns->table(name), name));
     }
 
-  // Parts
-  model.section_of_cell.assign(nc, -1);
+  // Parts: sections and bodies. Bodies are separated (their own nodes) and
+  // the mesh renumbered before anything refers to node numbers.
   const auto parts = top.tables("parts");
   if (parts.empty())
     top.fail("parts", "at least one [[parts]] entry is needed");
-  for (const auto& p : parts)
+  struct PartRef
   {
-    const auto& g = group_ref(p, model);
-    if (g.dim != 2 || g.cells.empty())
-      p.fail("group", "a part must be a surface physical group with triangles");
-    const std::string mname = p.string("material");
-    auto it = lib.find(mname);
-    if (it == lib.end())
+    std::string group;
+    std::int32_t section, body;
+  };
+  std::vector<PartRef> part_refs;
+  model.bodies.clear();
+  auto body_index = [&](const std::string& name)
+  {
+    for (std::size_t i = 0; i < model.bodies.size(); ++i)
+      if (model.bodies[i] == name)
+        return static_cast<std::int32_t>(i);
+    model.bodies.push_back(name);
+    return static_cast<std::int32_t>(model.bodies.size() - 1);
+  };
+  {
+    std::vector<std::int32_t> owner(nc, -1);
+    for (const auto& p : parts)
     {
-      std::string known;
-      for (const auto& [k, v] : lib)
-        known += (known.empty() ? "" : ", ") + k;
-      p.fail("material", fmt::format("unknown material (known: {})", known));
+      const auto& g = group_ref(p, model);
+      if (g.dim != 2 || g.cells.empty())
+        p.fail("group", "a part must be a surface physical group with triangles");
+      const std::string mname = p.string("material");
+      auto it = lib.find(mname);
+      if (it == lib.end())
+      {
+        std::string known;
+        for (const auto& [k, v] : lib)
+          known += (known.empty() ? "" : ", ") + k;
+        p.fail("material", fmt::format("unknown material (known: {})", known));
+      }
+      element::Section s;
+      s.name = g.name;
+      s.rho = it->second.rho;
+      s.thickness = p.positive("thickness");
+      const double angle = p.number("angle", 0.0);
+      s.Q = material::rotate(material::plane_stress_stiffness(it->second), angle);
+      const std::string body = p.string("body", "continuum");
+      if (body.empty())
+        p.fail("body", "a body name must not be empty");
+      p.finish();
+      const auto sid = static_cast<std::int32_t>(model.sections.size());
+      for (auto c : g.cells)
+      {
+        if (owner[c] >= 0)
+          p.fail("group", fmt::format("cell {} already belongs to part '{}'", c,
+                                      model.sections[owner[c]].name));
+        owner[c] = sid;
+      }
+      model.sections.push_back(std::move(s));
+      part_refs.push_back({g.name, sid, body_index(body)});
     }
-    element::Section s;
-    s.name = g.name;
-    s.rho = it->second.rho;
-    s.thickness = p.positive("thickness");
-    const double angle = p.number("angle", 0.0);
-    s.Q = material::rotate(material::plane_stress_stiffness(it->second), angle);
-    p.finish();
-    const auto sid = static_cast<std::int32_t>(model.sections.size());
-    for (auto c : g.cells)
-    {
-      if (model.section_of_cell[c] >= 0)
-        p.fail("group", fmt::format("cell {} already belongs to part '{}'", c,
-                                    model.sections[model.section_of_cell[c]].name));
-      model.section_of_cell[c] = sid;
-    }
-    model.sections.push_back(std::move(s));
+    for (std::int32_t c = 0; c < nc; ++c)
+      if (owner[c] < 0)
+      {
+        const auto n = model.mesh.cell(c);
+        top.fail("parts", fmt::format("cell {} of {} (near ({:.6g}, {:.6g})) belongs to no part", c,
+                                      model.mesh.source, model.mesh.x[2 * n[0]],
+                                      model.mesh.x[2 * n[0] + 1]));
+      }
   }
-  for (std::int32_t c = 0; c < nc; ++c)
-    if (model.section_of_cell[c] < 0)
-    {
-      const auto n = model.mesh.cell(c);
-      top.fail("parts",
-               fmt::format("cell {} of {} (near ({:.6g}, {:.6g})) belongs to no part", c,
-                           model.mesh.source, model.mesh.x[2 * n[0]], model.mesh.x[2 * n[0] + 1]));
-    }
+  auto assign_cells = [&]
+  {
+    model.section_of_cell.assign(model.mesh.num_cells(), -1);
+    model.body_of_cell.assign(model.mesh.num_cells(), 0);
+    for (const auto& r : part_refs)
+      for (auto c : model.mesh.find_group(r.group)->cells)
+      {
+        model.section_of_cell[c] = r.section;
+        model.body_of_cell[c] = r.body;
+      }
+  };
+  assign_cells();
+  if (model.bodies.size() > 1)
+  {
+    mesh::separate_bodies(model.mesh, model.body_of_cell);
+    mesh::reorder_for_locality(model.mesh);
+    assign_cells();
+  }
+  const std::int32_t nn = model.mesh.num_nodes();
 
   // Boundary conditions
   const double tol = 1e-9 * mesh_extent(model.mesh);
@@ -406,6 +447,47 @@ Model read_model(const std::filesystem::path& path)
     pr.node = nearest_node(model.mesh, at[0], at[1], pr.distance);
     p.finish();
     model.probes.push_back(std::move(pr));
+  }
+
+  // Contact between bodies
+  for (const auto& c : top.tables("contact"))
+  {
+    const auto names = c.strings("bodies");
+    if (names.size() != 2)
+      c.fail("bodies", "must name two bodies (the same twice for self-contact)");
+    model::ContactPair pair;
+    std::int32_t ids[2];
+    for (int k = 0; k < 2; ++k)
+    {
+      ids[k] = -1;
+      for (std::size_t i = 0; i < model.bodies.size(); ++i)
+        if (model.bodies[i] == names[k])
+          ids[k] = static_cast<std::int32_t>(i);
+      if (ids[k] < 0)
+      {
+        std::string known;
+        for (const auto& b : model.bodies)
+          known += (known.empty() ? "" : ", ") + b;
+        c.fail("bodies", fmt::format("no body named '{}' (bodies: {})", names[k], known));
+      }
+    }
+    pair.body_a = ids[0];
+    pair.body_b = ids[1];
+    pair.law.normal_penalty = c.positive("normal_penalty");
+    pair.law.tangential_penalty = c.has("tangential_penalty")
+                                      ? c.number("tangential_penalty")
+                                      : (c.accept("tangential_penalty"), pair.law.normal_penalty);
+    if (pair.law.tangential_penalty < 0)
+      c.fail("tangential_penalty", "must be >= 0 (0: frictionless)");
+    pair.law.friction = c.number("friction", 0.0);
+    if (pair.law.friction < 0)
+      c.fail("friction", "must be >= 0");
+    for (const auto& o : model.contacts)
+      if ((o.body_a == pair.body_a && o.body_b == pair.body_b) ||
+          (o.body_a == pair.body_b && o.body_b == pair.body_a))
+        c.fail("bodies", "this pair of bodies already has a [[contact]] entry");
+    c.finish();
+    model.contacts.push_back(pair);
   }
 
   // Time

@@ -1,6 +1,7 @@
 #include "solver/explicit_solver.h"
 
 #include "core/error.h"
+#include "mesh/bodies.h"
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -25,6 +26,12 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   x_ = model.mesh.x;
   cells_ = model.mesh.cells;
   section_ = model.section_of_cell;
+  body_ = model.body_of_cell;
+  body_.resize(section_.size(), 0);
+  node_body_.assign(x_.size() / 2, 0);
+  for (std::size_t c = 0; c < body_.size(); ++c)
+    for (int k = 0; k < 3; ++k)
+      node_body_[cells_[3 * c + k]] = body_[c];
   const std::size_t nd = x_.size();
   u_.assign(nd, 0.0);
   v_ = model.initial_velocity;
@@ -81,6 +88,31 @@ void ExplicitSolver::rebuild_mesh_data()
   for (const auto& c : model_.constraints)
     minv_[c.dof] = 0.0;
   stable_ = elements_.stable_time_step(x_);
+
+  // Contact: the boundary of the current mesh, the laws of the body pairs.
+  if (!model_.contacts.empty())
+  {
+    const auto nb = static_cast<int>(model_.bodies.size());
+    std::vector<contact::ContactLaw> laws;
+    std::vector<std::int32_t> pair_law(static_cast<std::size_t>(nb) * nb, -1);
+    for (const auto& c : model_.contacts)
+    {
+      pair_law[c.body_a * nb + c.body_b] = pair_law[c.body_b * nb + c.body_a] =
+          static_cast<std::int32_t>(laws.size());
+      laws.push_back(c.law);
+    }
+    const auto boundary = mesh::extract_boundary(cells_, static_cast<std::int32_t>(nn));
+    std::vector<double> seg_t(boundary.segment_cell.size());
+    for (std::size_t s = 0; s < seg_t.size(); ++s)
+      seg_t[s] = model_.sections[section_[boundary.segment_cell[s]]].thickness;
+    contact_.build(boundary, node_body_, seg_t, x_, nb, std::move(laws), std::move(pair_law));
+    // Contact springs stiffen the nodes: omega^2 = omega_e^2 + omega_c^2.
+    std::vector<double> m1(m.begin(), m.end());
+    const double wc2 = contact_.max_omega_squared(m1);
+    const double we = 2.0 / stable_.dt;
+    stable_.dt = 2.0 / std::sqrt(we * we + wc2);
+    stable_.length = stable_.dt * stable_.wave_speed;
+  }
   ++mesh_version_;
 }
 
@@ -117,7 +149,7 @@ void ExplicitSolver::step(double t_stop)
   const double tn = t_;
   const std::size_t nd = u_.size();
   std::fill(slots_.begin(), slots_.end(), 0.0);
-  double k_correction = 0, load_uf = 0;
+  double k_correction = 0, load_uf = 0, contact_dissipation = 0;
   const std::span<double> s_strain(slots_.data(), threads_);
   double* s_kin = slots_.data() + threads_;
   double* s_diss = slots_.data() + 2 * threads_;
@@ -133,6 +165,8 @@ void ExplicitSolver::step(double t_stop)
       // Loads and prescribed motions: sparse, serial. Work by the trapezoidal
       // rule in u: W += 1/2 (u_n - u_{n-1}) (F_{n-1} + F_n).
       double work = 0;
+      if (!contact_.empty())
+        energy_.contact = contact_.add_forces(x_, u_, f_, contact_dissipation, load_uf);
       for (std::size_t i = 0; i < model.loads.size(); ++i)
       {
         const auto& l = model.loads[i];
@@ -224,7 +258,7 @@ void ExplicitSolver::step(double t_stop)
   const double strain = 0.5 * uf;
   energy_.strain = strain;
   energy_.kinetic = kin;
-  energy_.dissipated += diss;
+  energy_.dissipated += diss + contact_dissipation;
   energy_.peak = std::max(energy_.peak, kin + strain);
   station_time_ = tn;
   station_step_ = step_;
@@ -260,6 +294,8 @@ void ExplicitSolver::split_cell_at_centroid(std::int32_t c)
   cells_[3 * c + 2] = nn; // (n0, n1, new)
   cells_.insert(cells_.end(), {n1, n2, nn, n2, n0, nn});
   section_.insert(section_.end(), {s, s});
+  body_.insert(body_.end(), {body_[c], body_[c]});
+  node_body_.push_back(body_[c]);
   rebuild_mesh_data();
   choose_dt();
   double ke_after = 0;
@@ -288,8 +324,9 @@ double ExplicitSolver::total_mass() const
 std::size_t ExplicitSolver::memory_bytes() const
 {
   auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
-  return b(x_) + b(cells_) + b(section_) + b(u_) + b(v_) + b(a_) + b(f_) + b(mass_) + b(minv_) +
-         b(load_prev_) + b(react_prev_) + b(slots_) + elements_.memory_bytes();
+  return contact_.memory_bytes() + b(body_) + b(node_body_) + b(x_) + b(cells_) + b(section_) +
+         b(u_) + b(v_) + b(a_) + b(f_) + b(mass_) + b(minv_) + b(load_prev_) + b(react_prev_) +
+         b(slots_) + elements_.memory_bytes();
 }
 
 } // namespace fdem::solver

@@ -2,6 +2,7 @@
 /// Central differences with variable time steps and lumped mass, paper
 /// eqs (8)-(13), with the energy audit of every step.
 
+#include "contact/penalty_contact.h"
 #include "element/tri3_plane_stress.h"
 #include "model/model.h"
 
@@ -65,6 +66,9 @@ public:
   double velocity_at_station(std::size_t dof) const { return v_[dof] - 0.5 * dtbar_ * a_[dof]; }
 
   const element::Tri3PlaneStress& elements() const { return elements_; }
+  const contact::PenaltyContact2D& contact() const { return contact_; }
+  /// Body of every node.
+  std::span<const std::int32_t> node_body() const { return node_body_; }
   std::span<const double> coordinates() const { return x_; }
   std::int32_t num_nodes() const { return static_cast<std::int32_t>(x_.size() / 2); }
   /// Bumped whenever the mesh (nodes, cells) changes.
@@ -90,9 +94,12 @@ private:
 
   const model::Model& model_;
   int threads_ = 1;
-  std::vector<double> x_;             ///< reference coordinates, 2 per node
-  std::vector<std::int32_t> cells_;   ///< 3 per cell
-  std::vector<std::int32_t> section_; ///< per cell
+  std::vector<double> x_;               ///< reference coordinates, 2 per node
+  std::vector<std::int32_t> cells_;     ///< 3 per cell
+  std::vector<std::int32_t> section_;   ///< per cell
+  std::vector<std::int32_t> body_;      ///< body per cell
+  std::vector<std::int32_t> node_body_; ///< body per node
+  contact::PenaltyContact2D contact_;
   element::Tri3PlaneStress elements_;
   element::StableStep stable_;
   int mesh_version_ = 0;

@@ -98,6 +98,16 @@ fdem_cli_test(missing_group 2
 fdem_cli_test(unknown_material 2
               "unknown_material[.]toml:6:[0-9]+: parts.0.[.]material = 'unobtainium': unknown material [(]known: .*aluminium"
               ARGS check ${D}/unknown_material.toml)
+# Contact between bodies (issue 3): unknown body, non-positive penalty, negative friction.
+fdem_cli_test(contact_unknown_body 2
+              "contact_unknown_body[.]toml:[0-9]+:[0-9]+: contact.0.[.]bodies = .*: no body named 'ghost' [(]bodies: continuum[)]"
+              ARGS check ${D}/contact_unknown_body.toml)
+fdem_cli_test(contact_zero_penalty 2
+              "contact_zero_penalty[.]toml:[0-9]+:[0-9]+: contact.0.[.]normal_penalty = 0: must be positive"
+              ARGS check ${D}/contact_zero_penalty.toml)
+fdem_cli_test(contact_negative_friction 2
+              "contact_negative_friction[.]toml:[0-9]+:[0-9]+: contact.0.[.]friction = -0[.]2: must be >= 0"
+              ARGS check ${D}/contact_negative_friction.toml)
 fdem_cli_test(nonpositive_modulus 2
               "nonpositive_modulus[.]toml:6:[0-9]+: materials[.]rubber[.]E = -5: must be positive"
               ARGS check ${D}/nonpositive_modulus.toml)

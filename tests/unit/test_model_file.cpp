@@ -140,3 +140,66 @@ end = 1e-6
   // At 90 degrees the fibres run along y: Qbar22 is the fibre stiffness.
   EXPECT_GT(m.sections[0].Q[4], 10 * m.sections[0].Q[0]);
 }
+
+// Two plies of one conforming mesh declared as two bodies: the nodes on the
+// shared line are doubled, a support across both plies holds every copy,
+// and the contact pair is resolved to body indices.
+TEST_F(ModelFileTest, BodiesAreSeparatedAndContactPairsResolved)
+{
+  std::ofstream(dir_ / "plies.geo") << R"(
+Point(1) = {0, 0, 0, 0.5}; Point(2) = {10, 0, 0, 0.5}; Point(3) = {10, 1, 0, 0.5};
+Point(4) = {0, 1, 0, 0.5}; Point(5) = {10, 2, 0, 0.5}; Point(6) = {0, 2, 0, 0.5};
+Line(1) = {1, 2}; Line(2) = {2, 3}; Line(3) = {3, 4}; Line(4) = {4, 1};
+Line(5) = {3, 5}; Line(6) = {5, 6}; Line(7) = {6, 4};
+Curve Loop(1) = {1, 2, 3, 4}; Plane Surface(1) = {1};
+Curve Loop(2) = {-3, 5, 6, 7}; Plane Surface(2) = {2};
+Physical Surface("lower") = {1}; Physical Surface("upper") = {2};
+Physical Curve("left") = {4, 7}; Physical Curve("interface") = {3};
+)";
+  auto write = [&](bool bodies)
+  {
+    std::ofstream(dir_ / "m.toml") << "mesh = \"plies.geo\"\n"
+                                   << "[[parts]]\ngroup = \"lower\"\nmaterial = \"steel\"\n"
+                                   << "thickness = 1.0\n"
+                                   << (bodies ? "body = \"lower\"\n" : "")
+                                   << "[[parts]]\ngroup = \"upper\"\nmaterial = \"steel\"\n"
+                                   << "thickness = 1.0\n"
+                                   << (bodies ? "body = \"upper\"\n" : "")
+                                   << "[[boundary]]\ngroup = \"left\"\ntype = \"fixed\"\n"
+                                   << (bodies ? "[[contact]]\nbodies = [\"lower\", \"upper\"]\n"
+                                                "normal_penalty = 1e6\nfriction = 0.3\n"
+                                              : "")
+                                   << "[time]\nend = 1e-6\n";
+    return model::read_model(dir_ / "m.toml");
+  };
+  const auto one = write(false);
+  const auto two = write(true);
+  const auto shared = one.mesh.find_group("interface")->nodes.size();
+  EXPECT_EQ(two.mesh.num_nodes(), one.mesh.num_nodes() + static_cast<std::int32_t>(shared));
+  ASSERT_EQ(two.bodies.size(), 2u);
+  ASSERT_EQ(two.contacts.size(), 1u);
+  EXPECT_EQ(two.contacts[0].body_a, 0);
+  EXPECT_EQ(two.contacts[0].body_b, 1);
+  EXPECT_DOUBLE_EQ(two.contacts[0].law.friction, 0.3);
+  EXPECT_DOUBLE_EQ(two.contacts[0].law.tangential_penalty, 1e6);
+  // The support: both copies of the node at (0, 1) are fixed (2 dofs each).
+  std::size_t fixed_at_corner = 0;
+  for (const auto& c : two.constraints)
+  {
+    const auto n = c.dof / 2;
+    if (std::abs(two.mesh.x[2 * n]) < 1e-12 && std::abs(two.mesh.x[2 * n + 1] - 1) < 1e-12)
+      ++fixed_at_corner;
+  }
+  EXPECT_EQ(fixed_at_corner, 4u);
+  // Every cell's nodes belong to its own body only.
+  std::vector<std::int32_t> node_body(two.mesh.num_nodes(), -1);
+  for (std::int32_t c = 0; c < two.mesh.num_cells(); ++c)
+    for (auto n : two.mesh.cell(c))
+    {
+      if (node_body[n] >= 0)
+      {
+        EXPECT_EQ(node_body[n], two.body_of_cell[c]);
+      }
+      node_body[n] = two.body_of_cell[c];
+    }
+}

@@ -1,0 +1,138 @@
+#include "mesh/bodies.h"
+
+#include <algorithm>
+#include <map>
+#include <numeric>
+#include <unordered_map>
+
+namespace fdem::mesh
+{
+
+std::vector<std::int32_t> separate_bodies(Mesh& mesh, std::span<const std::int32_t> body_of_cell)
+{
+  const std::int32_t nn = mesh.num_nodes();
+  const std::int32_t nc = mesh.num_cells();
+  const int gd = mesh.gdim;
+  const int npc = nodes_per_cell(mesh.cell_type);
+  // (old node, body) -> new node; the first body seen keeps the old index.
+  std::vector<std::int32_t> first_body(nn, -1);
+  std::map<std::pair<std::int32_t, std::int32_t>, std::int32_t> copies;
+  std::vector<std::int32_t> node_body;
+  std::vector<std::vector<std::int32_t>> copies_of(nn);
+  for (std::int32_t c = 0; c < nc; ++c)
+    for (int k = 0; k < npc; ++k)
+    {
+      const std::int32_t n = mesh.cells[c * npc + k];
+      if (first_body[n] < 0)
+        first_body[n] = body_of_cell[c];
+    }
+  node_body.assign(first_body.begin(), first_body.end());
+  for (std::int32_t n = 0; n < nn; ++n)
+    copies_of[n].push_back(n);
+  for (std::int32_t c = 0; c < nc; ++c)
+    for (int k = 0; k < npc; ++k)
+    {
+      std::int32_t& n = mesh.cells[c * npc + k];
+      const std::int32_t b = body_of_cell[c];
+      const std::int32_t orig = n;
+      if (orig >= nn || first_body[orig] == b)
+        continue;
+      auto [it, inserted] = copies.try_emplace({orig, b}, mesh.num_nodes());
+      if (inserted)
+      {
+        for (int d = 0; d < gd; ++d)
+          mesh.x.push_back(mesh.x[orig * gd + d]);
+        node_body.push_back(b);
+        copies_of[orig].push_back(it->second);
+      }
+      n = it->second;
+    }
+  if (copies.empty())
+    return node_body;
+
+  // Edge -> cell in the new numbering, to route facets to the right copies.
+  auto body_copy = [&](std::int32_t orig, std::int32_t b)
+  {
+    if (first_body[orig] == b)
+      return orig;
+    auto it = copies.find({orig, b});
+    return it == copies.end() ? orig : it->second;
+  };
+  for (auto& g : mesh.groups)
+  {
+    std::vector<std::int32_t> nodes;
+    for (auto n : g.nodes)
+      nodes.insert(nodes.end(), copies_of[n].begin(), copies_of[n].end());
+    std::sort(nodes.begin(), nodes.end());
+    g.nodes = std::move(nodes);
+    if (g.facets.empty())
+      continue;
+    // The body of a facet: the first body (in copy order) that has a copy
+    // of both its nodes.
+    std::vector<std::int32_t> facets;
+    for (std::size_t f = 0; f + 1 < g.facets.size(); f += 2)
+    {
+      const std::int32_t a = g.facets[f], b = g.facets[f + 1];
+      // find a body in which both a and b have a copy used by one cell
+      std::int32_t body = -1;
+      for (auto ca : copies_of[a])
+        for (auto cb : copies_of[b])
+          if (body < 0 && node_body[ca] == node_body[cb])
+            body = node_body[ca];
+      if (body < 0)
+        body = first_body[a];
+      facets.push_back(body_copy(a, body));
+      facets.push_back(body_copy(b, body));
+    }
+    g.facets = std::move(facets);
+  }
+  return node_body;
+}
+
+Boundary extract_boundary(std::span<const std::int32_t> cells, std::int32_t num_nodes)
+{
+  const auto nc = static_cast<std::int32_t>(cells.size() / 3);
+  // Directed edges keyed by (min, max): count and keep the directed copy.
+  std::unordered_map<std::uint64_t, std::pair<std::int32_t, std::int32_t>>
+      edges; // key -> (count, cell*3+k)
+  edges.reserve(static_cast<std::size_t>(3 * nc));
+  for (std::int32_t c = 0; c < nc; ++c)
+    for (int k = 0; k < 3; ++k)
+    {
+      const std::int32_t a = cells[3 * c + k], b = cells[3 * c + (k + 1) % 3];
+      const std::uint64_t key = (static_cast<std::uint64_t>(std::min(a, b)) << 32) |
+                                static_cast<std::uint32_t>(std::max(a, b));
+      auto [it, inserted] = edges.try_emplace(key, 0, 3 * c + k);
+      ++it->second.first;
+    }
+  Boundary bd;
+  std::vector<std::int32_t> order;
+  for (const auto& [key, v] : edges)
+    if (v.first == 1)
+      order.push_back(v.second);
+  std::sort(order.begin(), order.end()); // deterministic: by cell, then edge
+  for (auto ck : order)
+  {
+    const std::int32_t c = ck / 3, k = ck % 3;
+    bd.segments.push_back(cells[3 * c + k]);
+    bd.segments.push_back(cells[3 * c + (k + 1) % 3]);
+    bd.segment_cell.push_back(c);
+  }
+  bd.nodes = bd.segments;
+  std::sort(bd.nodes.begin(), bd.nodes.end());
+  bd.nodes.erase(std::unique(bd.nodes.begin(), bd.nodes.end()), bd.nodes.end());
+  std::vector<std::int32_t> index(num_nodes, -1);
+  for (std::size_t i = 0; i < bd.nodes.size(); ++i)
+    index[bd.nodes[i]] = static_cast<std::int32_t>(i);
+  bd.node_offsets.assign(bd.nodes.size() + 1, 0);
+  for (auto n : bd.segments)
+    ++bd.node_offsets[index[n] + 1];
+  std::partial_sum(bd.node_offsets.begin(), bd.node_offsets.end(), bd.node_offsets.begin());
+  bd.node_segments.resize(bd.segments.size());
+  std::vector<std::int32_t> fill(bd.node_offsets.begin(), bd.node_offsets.end() - 1);
+  for (std::size_t s = 0; s < bd.segments.size(); ++s)
+    bd.node_segments[fill[index[bd.segments[s]]]++] = static_cast<std::int32_t>(s / 2);
+  return bd;
+}
+
+} // namespace fdem::mesh

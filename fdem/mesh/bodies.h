@@ -1,0 +1,38 @@
+#pragma once
+/// Discrete bodies: cells grouped into bodies whose nodes never coincide,
+/// and the boundary segments that contact and bonds act on.
+
+#include "mesh/mesh.h"
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace fdem::mesh
+{
+
+/// Give every body its own nodes: a node used by cells of k different
+/// bodies becomes k nodes at the same position. Cell connectivity is
+/// updated; a group's node list gets every copy of its nodes, and a group's
+/// facets refer to the copies of the body whose cell has that edge.
+/// Returns the body of every node.
+std::vector<std::int32_t> separate_bodies(Mesh& mesh, std::span<const std::int32_t> body_of_cell);
+
+/// Boundary segments of a triangle mesh: edges used by exactly one cell,
+/// oriented so that the cell lies to their left (counter-clockwise cells):
+/// the outward normal of segment (a, b) is (b - a) rotated by -90 degrees.
+struct Boundary
+{
+  std::vector<std::int32_t> segments;     ///< 2 nodes per segment
+  std::vector<std::int32_t> segment_cell; ///< the cell of each segment
+  std::vector<std::int32_t> nodes;        ///< boundary nodes, sorted
+  /// node_segments[node_offsets[i] .. node_offsets[i+1]): the (one or two,
+  /// more at a pinch point) segments around boundary node nodes[i]
+  std::vector<std::int32_t> node_offsets, node_segments;
+
+  std::int32_t num_segments() const { return static_cast<std::int32_t>(segment_cell.size()); }
+};
+
+Boundary extract_boundary(std::span<const std::int32_t> cells, std::int32_t num_nodes);
+
+} // namespace fdem::mesh

@@ -1,0 +1,242 @@
+// Penalty contact between discrete bodies: conservation laws and closed
+// forms (paper section 4, eqs 14-16).
+#include "mesh/bodies.h"
+#include "solver/explicit_solver.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "model_builder.h"
+
+using namespace fdem;
+
+namespace
+{
+/// Two rectangles as two discrete bodies of one model; b is shifted by
+/// (dx, dy). Groups of b are renamed "<name>_b".
+model::Model two_bodies(mesh::Mesh a, mesh::Mesh b, double dx, double dy,
+                        const material::ElasticMaterial& mat, contact::ContactLaw law)
+{
+  const auto na = a.num_nodes();
+  const auto ca = a.num_cells();
+  for (std::int32_t n = 0; n < b.num_nodes(); ++n)
+  {
+    a.x.push_back(b.x[2 * n] + dx);
+    a.x.push_back(b.x[2 * n + 1] + dy);
+  }
+  for (auto c : b.cells)
+    a.cells.push_back(c + na);
+  for (auto g : b.groups)
+  {
+    g.name += "_b";
+    for (auto& n : g.nodes)
+      n += na;
+    for (auto& n : g.facets)
+      n += na;
+    for (auto& c : g.cells)
+      c += ca;
+    a.groups.push_back(std::move(g));
+  }
+  auto m = test::model_on(std::move(a), mat);
+  m.bodies = {"a", "b"};
+  m.body_of_cell.assign(m.mesh.num_cells(), 0);
+  for (auto c : m.mesh.find_group("domain_b")->cells)
+    m.body_of_cell[c] = 1;
+  m.contacts.push_back({0, 1, law});
+  return m;
+}
+
+std::array<double, 3> momenta(const solver::ExplicitSolver& s)
+{
+  // Linear momentum sum m v_{n+1/2} and angular momentum sum m x_{n+1} x v_{n+1/2}:
+  // the discrete invariants of central differences under forces that are
+  // balanced at the current positions.
+  const auto x = s.coordinates();
+  const auto u = s.displacement();
+  const auto v = s.velocity();
+  const auto m = s.nodal_mass();
+  double px = 0, py = 0, L = 0;
+  for (std::int32_t n = 0; n < s.num_nodes(); ++n)
+  {
+    const double X = x[2 * n] + u[2 * n], Y = x[2 * n + 1] + u[2 * n + 1];
+    px += m[2 * n] * v[2 * n];
+    py += m[2 * n] * v[2 * n + 1];
+    L += m[2 * n] * (X * v[2 * n + 1] - Y * v[2 * n]);
+  }
+  return {px, py, L};
+}
+} // namespace
+
+TEST(Bodies, SeparationGivesEachBodyItsOwnNodes)
+{
+  auto mesh = mesh::make_rectangle(2, 2, 4, 4);
+  std::vector<std::int32_t> body(mesh.num_cells());
+  for (std::int32_t c = 0; c < mesh.num_cells(); ++c)
+  {
+    const auto n = mesh.cell(c);
+    const double yc = (mesh.x[2 * n[0] + 1] + mesh.x[2 * n[1] + 1] + mesh.x[2 * n[2] + 1]) / 3;
+    body[c] = yc > 1 ? 1 : 0;
+  }
+  const auto before = mesh.num_nodes();
+  const auto node_body = mesh::separate_bodies(mesh, body);
+  EXPECT_EQ(mesh.num_nodes(), before + 5); // the 5 nodes on y = 1 are doubled
+  for (std::int32_t c = 0; c < mesh.num_cells(); ++c)
+    for (auto n : mesh.cell(c))
+      EXPECT_EQ(node_body[n], body[c]);
+  const auto bd = mesh::extract_boundary(mesh.cells, mesh.num_nodes());
+  EXPECT_EQ(bd.num_segments(), 16 + 8); // outer boundary + both faces of the cut
+  // Outward normals: for the bottom body the cut face has normal +y.
+  for (std::int32_t s = 0; s < bd.num_segments(); ++s)
+  {
+    const auto a = bd.segments[2 * s], b = bd.segments[2 * s + 1];
+    const double nx = mesh.x[2 * b + 1] - mesh.x[2 * a + 1], ny = -(mesh.x[2 * b] - mesh.x[2 * a]);
+    const double my = 0.5 * (mesh.x[2 * a + 1] + mesh.x[2 * b + 1]);
+    if (std::abs(my - 1) < 1e-12)
+    {
+      EXPECT_NEAR(nx, 0, 1e-12);
+      EXPECT_EQ(node_body[a], ny > 0 ? 0 : 1) << "segment " << s;
+    }
+  }
+}
+
+// Oblique impact with friction: total linear momentum to 1e-10 relative
+// (round-off), friction dissipates, the energy audit closes within 1%.
+// The angular momentum of the whole system is not asserted here: the
+// small-strain triangles are not objective under rotation (their internal
+// forces have the moment sum u x f_int != 0), which needs the geometrically
+// nonlinear element of a later step; the contact forces themselves conserve
+// it exactly (next test).
+TEST(Contact, ObliqueFrictionalImpactConservesMomentum)
+{
+  const auto mat = test::isotropic(70000, 0.3, 2.7e-9);
+  auto m = two_bodies(mesh::make_rectangle(1, 1, 8, 8), mesh::make_rectangle(1, 1, 7, 7), 1.02, 0.4,
+                      mat, {2e6, 2e6, 0.4});
+  for (std::int32_t n = 0; n < m.mesh.num_nodes(); ++n)
+  {
+    const bool b = m.mesh.x[2 * n] > 1.01;
+    m.initial_velocity[2 * n] = b ? -2000.0 : 3000.0;
+    m.initial_velocity[2 * n + 1] = b ? 500.0 : -800.0;
+  }
+  solver::ExplicitSolver s(m);
+  s.step();
+  const auto p0 = momenta(s);
+  double peak_active = 0, dissipated_check = 0;
+  for (int i = 0; i < 12000; ++i)
+  {
+    s.step();
+    peak_active = std::max(peak_active, static_cast<double>(s.contact().stats().active));
+  }
+  dissipated_check = s.energies().dissipated;
+  const auto p1 = momenta(s);
+  const double pscale = std::hypot(p0[0], p0[1]);
+  ASSERT_GT(peak_active, 0) << "the bodies never touched";
+  EXPECT_GT(dissipated_check, 0) << "friction should dissipate in an oblique impact";
+  EXPECT_NEAR(p1[0], p0[0], 1e-10 * pscale);
+  EXPECT_NEAR(p1[1], p0[1], 1e-10 * pscale);
+  EXPECT_LT(s.energies().error(), 0.01);
+  std::printf("momentum (%.6e, %.6e) -> (%.6e, %.6e); angular %.9e -> %.9e; friction loss %.3e of "
+              "%.3e; energy error %.2e; %ld rebuilds\n",
+              p0[0], p0[1], p1[0], p1[1], p0[2], p1[2], dissipated_check, s.energies().initial,
+              s.energies().error(), static_cast<long>(s.contact().stats().rebuilds));
+}
+
+// Two equal elastic bars meet at +-v: they exchange velocities after a
+// contact time 2L/c (verification.md). Frictionless penalty contact: the
+// energy audit (kinetic + strain + penalty energy) closes within 1% over the
+// whole contact; the contact duration is within 3% of 2L/c (the penalty
+// adds compliance: alpha = 20 E / h keeps it below 1%).
+TEST(Contact, ElasticBarImpactDurationAndEnergy)
+{
+  const double E = 2e5, rho = 8e-9, L = 10, H = 1, h = 0.25;
+  const auto mat = test::isotropic(E, 0.0, rho);
+  const int nx = static_cast<int>(L / h), ny = static_cast<int>(H / h);
+  auto m = two_bodies(mesh::make_rectangle(L, H, nx, ny), mesh::make_rectangle(L, H, nx, ny),
+                      L + 0.01, 0.0, mat, {1.0 * E / h, 0.0, 0.0});
+  const double v0 = 1000;
+  for (std::int32_t n = 0; n < m.mesh.num_nodes(); ++n)
+    m.initial_velocity[2 * n] = m.mesh.x[2 * n] > L + 0.005 ? -v0 : v0;
+  solver::ExplicitSolver s(m);
+  const double c = std::sqrt(E / rho);
+  double t_start = -1, t_end = -1, max_err = 0;
+  while (s.station_time() < 0.01 / (2 * v0) + 3 * L / c)
+  {
+    s.step();
+    const bool in_contact = s.contact().stats().active > 0;
+    if (in_contact && t_start < 0)
+      t_start = s.station_time();
+    if (in_contact)
+      t_end = s.station_time(); // the last station in contact
+    if (t_start >= 0)
+      max_err = std::max(max_err, s.energies().error());
+  }
+  ASSERT_GT(t_start, 0);
+  ASSERT_GT(t_end, t_start);
+  const double duration = t_end - t_start, expected = 2 * L / c;
+  std::printf("contact %.4e s, 2L/c = %.4e s (ratio %.4f); max energy error %.2e; stable dt %.3e\n",
+              duration, expected, duration / expected, max_err, s.stable_step().dt);
+  EXPECT_NEAR(duration / expected, 1.0, 0.03);
+  EXPECT_LT(max_err, 0.01);
+  // After separation the bars have exchanged velocities: mean velocity of
+  // the left bar close to -v0 (within the 3% of the energy left in vibration).
+  const auto v = s.velocity();
+  const auto mm = s.nodal_mass();
+  double pl = 0, ml = 0;
+  for (std::int32_t n = 0; n < s.num_nodes(); ++n)
+    if (s.coordinates()[2 * n] < L + 0.005)
+      pl += mm[2 * n] * v[2 * n], ml += mm[2 * n];
+  EXPECT_NEAR(pl / ml, -v0, 0.03 * v0);
+}
+
+// The contact forces alone: for penetrating, sliding node-segment pairs in
+// any orientation, the forces sum to zero and their moment about the origin
+// vanishes to round-off (force at the projection point plus the couple
+// lambda n on the target segment, penalty_contact.cpp).
+TEST(Contact, ForcesBalanceInForceAndMoment)
+{
+  const auto mat = test::isotropic(70000, 0.3, 2.7e-9);
+  auto m = two_bodies(mesh::make_rectangle(1, 1, 6, 6), mesh::make_rectangle(1, 1, 5, 5), 0.0, 1.0,
+                      mat, {1e6, 1e6, 0.5});
+  solver::ExplicitSolver s(m);
+  std::vector<std::int32_t> body(s.num_nodes());
+  const auto x0 = s.coordinates();
+  const auto boundary = mesh::extract_boundary(s.elements().connectivity(), s.num_nodes());
+  std::vector<double> seg_t(boundary.segment_cell.size(), 1.0);
+  contact::PenaltyContact2D c;
+  c.build(boundary, s.node_body(), seg_t, x0, 2, {{1e6, 1e6, 0.5}}, {-1, 0, 0, -1});
+  // Push body b into a (rotated, sheared, moving in steps) and accumulate.
+  std::vector<double> u(x0.size(), 0.0), f(x0.size(), 0.0);
+  const auto nb = s.node_body();
+  double max_rel_force = 0, max_rel_moment = 0;
+  for (int stepi = 0; stepi < 60; ++stepi)
+  {
+    const double th = 0.002 * stepi, dy = -2e-4 * stepi, dx = 3e-4 * stepi;
+    for (std::int32_t n = 0; n < s.num_nodes(); ++n)
+      if (nb[n] == 1)
+      {
+        const double X = x0[2 * n], Y = x0[2 * n + 1] - 1.0;
+        u[2 * n] = std::cos(th) * X - std::sin(th) * Y - X + dx;
+        u[2 * n + 1] = std::sin(th) * X + std::cos(th) * Y - Y + dy;
+      }
+    std::fill(f.begin(), f.end(), 0.0);
+    double diss = 0, udf = 0;
+    c.add_forces(x0, u, f, diss, udf);
+    double fx = 0, fy = 0, mz = 0, fabs_sum = 0;
+    for (std::int32_t n = 0; n < s.num_nodes(); ++n)
+    {
+      const double X = x0[2 * n] + u[2 * n], Y = x0[2 * n + 1] + u[2 * n + 1];
+      fx += f[2 * n];
+      fy += f[2 * n + 1];
+      mz += X * f[2 * n + 1] - Y * f[2 * n];
+      fabs_sum += std::hypot(f[2 * n], f[2 * n + 1]);
+    }
+    if (fabs_sum > 0)
+    {
+      max_rel_force = std::max(max_rel_force, std::hypot(fx, fy) / fabs_sum);
+      max_rel_moment = std::max(max_rel_moment, std::abs(mz) / (fabs_sum * 2.0));
+    }
+  }
+  EXPECT_GT(c.stats().active, 0);
+  EXPECT_LT(max_rel_force, 1e-13);
+  EXPECT_LT(max_rel_moment, 1e-13);
+}
