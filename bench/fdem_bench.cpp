@@ -98,6 +98,9 @@ std::unique_ptr<model::Model> make_model(std::int64_t elements, double angle_deg
   const MeshSize s = mesh_size(elements);
   auto m = std::make_unique<model::Model>();
   m->file = "fdem-bench";
+  // The elastic step of the targets (and of the minimal loop) is linear;
+  // BM_elastic_step_finite switches to the total Lagrangian kinematics.
+  m->finite_strain = false;
   m->title = "cantilever";
   m->mesh = mesh::make_rectangle(s.lx, s.ly, s.nx, s.ny);
   mesh::reorder_for_locality(m->mesh);
@@ -176,13 +179,17 @@ template <class Step> void timed_steps(benchmark::State& state, std::int64_t ele
 // The fdem step
 
 /// Args: elements (100352 | 3800), ply angle (deg), OpenMP threads.
-void BM_elastic_step(benchmark::State& state)
+/// BM_elastic_step: small-strain (linear) kinematics, the elastic step of
+/// the targets; BM_elastic_step_finite: the default total Lagrangian
+/// (St. Venant-Kirchhoff) kinematics.
+void elastic_step(benchmark::State& state, bool finite)
 {
   const std::int64_t ne = state.range(0);
   const auto angle = static_cast<double>(state.range(1));
   const auto threads = static_cast<int>(state.range(2));
   const double rss0 = rss_bytes();
   const auto model = make_model(ne, angle);
+  model->finite_strain = finite;
   const double rss1 = rss_bytes();
   solver::ExplicitSolver s(*model, threads);
   const double rss2 = rss_bytes();
@@ -203,6 +210,14 @@ void BM_elastic_step(benchmark::State& state)
   state.counters["colours"] = s.elements().schedule().num_colours();
   state.counters["energy_err"] = err;
 }
+void BM_elastic_step(benchmark::State& state)
+{
+  elastic_step(state, false);
+}
+void BM_elastic_step_finite(benchmark::State& state)
+{
+  elastic_step(state, true);
+}
 
 void elastic_step_args(benchmark::internal::Benchmark* b)
 {
@@ -213,6 +228,10 @@ void elastic_step_args(benchmark::internal::Benchmark* b)
         b->Args({ne, angle, threads});
 }
 BENCHMARK(BM_elastic_step)->Apply(elastic_step_args)->UseRealTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_elastic_step_finite)
+    ->Apply(elastic_step_args)
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);
 
 // ---------------------------------------------------------------------------
 // The yardstick: a minimal hand-written elastic triangle loop

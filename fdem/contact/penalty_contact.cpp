@@ -225,7 +225,7 @@ void PenaltyContact2D::rebuild(std::span<const double> x0, std::span<const doubl
 }
 
 double PenaltyContact2D::add_forces(std::span<const double> x0, std::span<const double> u,
-                                    std::span<double> f, double& dissipated, double& u_dot_f)
+                                    std::span<double> f, double& dissipated)
 {
   if (seg_.empty())
     return 0;
@@ -414,8 +414,6 @@ double PenaltyContact2D::add_forces(std::span<const double> x0, std::span<const 
     const double lambda = -g * (nx * Fy - ny * Fx) / len;
     const double fax = -(1 - xi) * Fx + lambda * nx, fay = -(1 - xi) * Fy + lambda * ny;
     const double fbx = -xi * Fx - lambda * nx, fby = -xi * Fy - lambda * ny;
-    u_dot_f += u[2 * ns_] * Fx + u[2 * ns_ + 1] * Fy + u[2 * a] * fax + u[2 * a + 1] * fay +
-               u[2 * b] * fbx + u[2 * b + 1] * fby;
     f[2 * ns_] -= Fx;
     f[2 * ns_ + 1] -= Fy;
     f[2 * a] -= fax;

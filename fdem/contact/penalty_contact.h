@@ -44,10 +44,9 @@ public:
 
   /// f -= contact forces at u (f holds f_int - f_ext). Returns the stored
   /// penalty energy; adds the friction dissipation of this step to
-  /// `dissipated` and u . F_contact to `u_dot_f` (for the strain energy
-  /// that the solver takes from u . f).
+  /// `dissipated`.
   double add_forces(std::span<const double> x0, std::span<const double> u, std::span<double> f,
-                    double& dissipated, double& u_dot_f);
+                    double& dissipated);
 
   /// Largest squared frequency that a contact spring adds to a node:
   /// 4 alpha A / m (two passes, equal masses on both sides), for the

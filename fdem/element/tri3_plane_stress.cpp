@@ -16,8 +16,9 @@ namespace fdem::element
 void Tri3PlaneStress::build(std::span<const double> x, std::span<const std::int32_t> conn,
                             std::span<const std::int32_t> section_of_cell,
                             std::span<const Section> sections, const std::string& source,
-                            std::int32_t block_size)
+                            bool finite, std::int32_t block_size)
 {
+  finite_ = finite;
   const auto ne = static_cast<std::int32_t>(conn.size() / 3);
   num_nodes_ = static_cast<std::int32_t>(x.size() / 2);
   sections_.assign(sections.begin(), sections.end());
@@ -63,7 +64,7 @@ namespace
 /// Internal forces of the elements [e0, e1): gather, compute, scatter.
 /// With `Uniform`, every element has section 0 and its stiffness stays in
 /// registers instead of being looked up per element.
-template <bool Energy, bool Uniform>
+template <bool Energy, bool Uniform, bool Finite>
 double tri3_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __restrict conn,
                    const double* __restrict geom, const std::int32_t* __restrict sec,
                    const double* __restrict qtab, const double* __restrict u, double* __restrict f)
@@ -80,27 +81,43 @@ double tri3_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __restr
     const double ux0 = u[2 * n0], uy0 = u[2 * n0 + 1];
     const double ux1 = u[2 * n1], uy1 = u[2 * n1 + 1];
     const double ux2 = u[2 * n2], uy2 = u[2 * n2 + 1];
-    const double exx = b0 * ux0 + b1 * ux1 + b2 * ux2;
-    const double eyy = c0 * uy0 + c1 * uy1 + c2 * uy2;
-    const double gxy = c0 * ux0 + c1 * ux1 + c2 * ux2 + b0 * uy0 + b1 * uy1 + b2 * uy2;
+    // Displacement gradient H = du/dX; F = I + H.
+    const double hxx = b0 * ux0 + b1 * ux1 + b2 * ux2, hxy = c0 * ux0 + c1 * ux1 + c2 * ux2;
+    const double hyx = b0 * uy0 + b1 * uy1 + b2 * uy2, hyy = c0 * uy0 + c1 * uy1 + c2 * uy2;
+    // Green-Lagrange strain E = (H + H^T + H^T H) / 2, Voigt with 2 E12
+    // (finite), or its linear part (small).
+    double exx = hxx, eyy = hyy, gxy = hxy + hyx;
+    if constexpr (Finite)
+    {
+      exx += 0.5 * (hxx * hxx + hyx * hyx);
+      eyy += 0.5 * (hxy * hxy + hyy * hyy);
+      gxy += hxx * hxy + hyx * hyy;
+    }
     double Q11 = q0, Q12 = q1, Q16 = q2, Q22 = q3, Q26 = q4, Q66 = q5;
     if constexpr (!Uniform)
     {
       const double* q = qtab + 6 * sec[e];
       Q11 = q[0], Q12 = q[1], Q16 = q[2], Q22 = q[3], Q26 = q[4], Q66 = q[5];
     }
+    // Second Piola-Kirchhoff stress S = Q E, first Piola-Kirchhoff P = F S.
     const double sxx = Q11 * exx + Q12 * eyy + Q16 * gxy;
     const double syy = Q12 * exx + Q22 * eyy + Q26 * gxy;
     const double sxy = Q16 * exx + Q26 * eyy + Q66 * gxy;
     if constexpr (Energy)
       energy += 0.5 * vol * (sxx * exx + syy * eyy + sxy * gxy);
-    const double vx = vol * sxx, vy = vol * syy, vs = vol * sxy;
-    f[2 * n0] += b0 * vx + c0 * vs;
-    f[2 * n0 + 1] += c0 * vy + b0 * vs;
-    f[2 * n1] += b1 * vx + c1 * vs;
-    f[2 * n1 + 1] += c1 * vy + b1 * vs;
-    f[2 * n2] += b2 * vx + c2 * vs;
-    f[2 * n2 + 1] += c2 * vy + b2 * vs;
+    double pxx = vol * sxx, pxy = vol * sxy, pyx = vol * sxy, pyy = vol * syy;
+    if constexpr (Finite)
+    {
+      pxx = vol * ((1 + hxx) * sxx + hxy * sxy), pxy = vol * ((1 + hxx) * sxy + hxy * syy);
+      pyx = vol * (hyx * sxx + (1 + hyy) * sxy), pyy = vol * (hyx * sxy + (1 + hyy) * syy);
+    }
+    // f_i = V P grad N_i
+    f[2 * n0] += pxx * b0 + pxy * c0;
+    f[2 * n0 + 1] += pyx * b0 + pyy * c0;
+    f[2 * n1] += pxx * b1 + pxy * c1;
+    f[2 * n1 + 1] += pyx * b1 + pyy * c1;
+    f[2 * n2] += pxx * b2 + pxy * c2;
+    f[2 * n2 + 1] += pyx * b2 + pyy * c2;
   }
   return energy;
 }
@@ -123,13 +140,34 @@ void Tri3PlaneStress::add_internal_forces(std::span<const double> u, std::span<d
       const std::int32_t e0 = blk * bs, e1 = std::min(ne, e0 + bs);
       const auto args = std::make_tuple(e0, e1, conn_.data(), geom_.data(), section_.data(),
                                         qtab_.data(), u.data(), f.data());
-      if (energy)
-        e_local += uniform_ ? std::apply(tri3_forces<true, true>, args)
-                            : std::apply(tri3_forces<true, false>, args);
-      else if (uniform_)
-        std::apply(tri3_forces<false, true>, args);
-      else
-        std::apply(tri3_forces<false, false>, args);
+      const int variant = (energy ? 4 : 0) + (uniform_ ? 2 : 0) + (finite_ ? 1 : 0);
+      switch (variant)
+      {
+      case 0:
+        std::apply(tri3_forces<false, false, false>, args);
+        break;
+      case 1:
+        std::apply(tri3_forces<false, false, true>, args);
+        break;
+      case 2:
+        std::apply(tri3_forces<false, true, false>, args);
+        break;
+      case 3:
+        std::apply(tri3_forces<false, true, true>, args);
+        break;
+      case 4:
+        e_local += std::apply(tri3_forces<true, false, false>, args);
+        break;
+      case 5:
+        e_local += std::apply(tri3_forces<true, false, true>, args);
+        break;
+      case 6:
+        e_local += std::apply(tri3_forces<true, true, false>, args);
+        break;
+      default:
+        e_local += std::apply(tri3_forces<true, true, true>, args);
+        break;
+      }
     }
   }
   if (energy)
@@ -231,20 +269,39 @@ void Tri3PlaneStress::strain_stress(std::span<const double> u, std::span<double>
     const double* g = &geom_[5 * static_cast<std::size_t>(e)];
     const double b[3] = {g[0], g[1], -g[0] - g[1]};
     const double c[3] = {g[2], g[3], -g[2] - g[3]};
-    double exx = 0, eyy = 0, gxy = 0;
+    double hxx = 0, hxy = 0, hyx = 0, hyy = 0;
     for (int k = 0; k < 3; ++k)
     {
-      exx += b[k] * u[2 * n[k]];
-      eyy += c[k] * u[2 * n[k] + 1];
-      gxy += c[k] * u[2 * n[k]] + b[k] * u[2 * n[k] + 1];
+      hxx += b[k] * u[2 * n[k]];
+      hxy += c[k] * u[2 * n[k]];
+      hyx += b[k] * u[2 * n[k] + 1];
+      hyy += c[k] * u[2 * n[k] + 1];
     }
+    // Small strain: E is the linear strain and sigma = Q eps (F = I below).
+    const double exx = hxx + (finite_ ? 0.5 * (hxx * hxx + hyx * hyx) : 0.0);
+    const double eyy = hyy + (finite_ ? 0.5 * (hxy * hxy + hyy * hyy) : 0.0);
+    const double gxy = hxy + hyx + (finite_ ? hxx * hxy + hyx * hyy : 0.0);
     const double* q = &qtab_[6 * section_[e]];
+    const double sxx = q[0] * exx + q[1] * eyy + q[2] * gxy;
+    const double syy = q[1] * exx + q[3] * eyy + q[4] * gxy;
+    const double sxy = q[2] * exx + q[4] * eyy + q[5] * gxy;
+    // Cauchy stress sigma = F S F^T / J.
+    const double F[2][2] = {{finite_ ? 1 + hxx : 1.0, finite_ ? hxy : 0.0},
+                            {finite_ ? hyx : 0.0, finite_ ? 1 + hyy : 1.0}};
+    const double J = F[0][0] * F[1][1] - F[0][1] * F[1][0];
+    const double S[2][2] = {{sxx, sxy}, {sxy, syy}};
+    double sig[2][2] = {{0, 0}, {0, 0}};
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j)
+        for (int k = 0; k < 2; ++k)
+          for (int l = 0; l < 2; ++l)
+            sig[i][j] += F[i][k] * S[k][l] * F[j][l] / J;
     strain[3 * e] = exx;
     strain[3 * e + 1] = eyy;
     strain[3 * e + 2] = 0.5 * gxy;
-    stress[3 * e] = q[0] * exx + q[1] * eyy + q[2] * gxy;
-    stress[3 * e + 1] = q[1] * exx + q[3] * eyy + q[4] * gxy;
-    stress[3 * e + 2] = q[2] * exx + q[4] * eyy + q[5] * gxy;
+    stress[3 * e] = sig[0][0];
+    stress[3 * e + 1] = sig[1][1];
+    stress[3 * e + 2] = sig[0][1];
   }
 }
 

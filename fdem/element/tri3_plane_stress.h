@@ -1,6 +1,14 @@
 #pragma once
 /// The set of 3-node plane-stress triangles of a model: precomputed
 /// geometry in flat arrays and the data-oriented internal force kernel.
+///
+/// Kinematics, chosen per model: "finite" (the default) is total Lagrangian
+/// (St. Venant-Kirchhoff): Green-Lagrange strain E from F = I + du/dX,
+/// S = Q E, nodal forces V P grad N with P = F S. Small strains with large
+/// rotations are then exact: a rigid rotation gives no stress, and internal
+/// forces conserve angular momentum (P F^T is symmetric). "small" is linear
+/// elasticity (about 1.5x faster): exact only for small displacements and
+/// rotations.
 
 #include "element/block_schedule.h"
 #include "material/elastic_material.h"
@@ -43,7 +51,9 @@ public:
   /// area (naming the cell, its centroid and its signed area).
   void build(std::span<const double> x, std::span<const std::int32_t> conn,
              std::span<const std::int32_t> section_of_cell, std::span<const Section> sections,
-             const std::string& source, std::int32_t block_size = default_block_size);
+             const std::string& source, bool finite = true,
+             std::int32_t block_size = default_block_size);
+  bool finite() const { return finite_; }
 
   std::int32_t size() const { return static_cast<std::int32_t>(section_.size()); }
   std::int32_t num_nodes() const { return num_nodes_; }
@@ -53,14 +63,13 @@ public:
   const BlockSchedule& schedule() const { return schedule_; }
   double volume(std::int32_t e) const { return geom_[5 * e + 4]; }
 
-  /// f += f_int(u). Must be called by every thread of an enclosing OpenMP
-  /// parallel region (or outside any, then serially). With `energy`, each
-  /// thread adds its share of the strain energy 1/2 u.K.u to
-  /// energy_slot[omp_get_thread_num()].
+  /// f += f_int(u) (nonlinear in u, see above). Must be called by every thread of an enclosing
+  /// OpenMP parallel region (or outside any, then serially). With `energy`, each thread adds its
+  /// share of the strain energy 1/2 u.K.u to energy_slot[omp_get_thread_num()].
   void add_internal_forces(std::span<const double> u, std::span<double> f, bool energy,
                            std::span<double> energy_slot) const;
 
-  /// Strain energy 1/2 sum V eps.sigma (serial; for tests and output).
+  /// Strain energy 1/2 sum V S:E (serial; for tests and output).
   double strain_energy(std::span<const double> u) const;
 
   /// Lumped mass: each node gets rho V / 3 of every element around it.
@@ -71,7 +80,8 @@ public:
   /// the smallest of these (the element eigenvalue inequality).
   StableStep stable_time_step(std::span<const double> x) const;
 
-  /// Strain (tensor components xx, yy, xy) and stress (xx, yy, xy) per cell.
+  /// Green-Lagrange strain (tensor components xx, yy, xy) and Cauchy
+  /// stress (xx, yy, xy) per cell.
   void strain_stress(std::span<const double> u, std::span<double> strain,
                      std::span<double> stress) const;
 
@@ -86,6 +96,7 @@ private:
   std::vector<Section> sections_;
   BlockSchedule schedule_;
   bool uniform_ = false; ///< every element has section 0 (kernel fast path)
+  bool finite_ = true;   ///< total Lagrangian kinematics (else small strain)
 };
 
 } // namespace fdem::element

@@ -98,6 +98,10 @@ struct Model
   OutputSettings output;
   CheckSettings checks;
   double mass_damping = 0; ///< alpha of f_damp = -alpha M v, 1/s
+  /// Element kinematics: true "finite" (total Lagrangian, exact for large
+  /// rotations), false "small" (linear elasticity). The model file's
+  /// default "auto" is finite when the model has discrete bodies or contact.
+  bool finite_strain = true;
 };
 
 } // namespace fdem::model

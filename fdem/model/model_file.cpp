@@ -137,6 +137,10 @@ Model read_model(const std::filesystem::path& path)
   Model model;
   model.file = file;
   model.title = top.string("title", path.stem().string());
+  const std::string kinematics = top.string("kinematics", "auto");
+  if (kinematics != "auto" && kinematics != "finite" && kinematics != "small")
+    top.fail("kinematics", "must be \"auto\", \"finite\" (total Lagrangian) or \"small\" "
+                           "(linear)");
 
   // Mesh
   {
@@ -489,6 +493,12 @@ Model read_model(const std::filesystem::path& path)
     c.finish();
     model.contacts.push_back(pair);
   }
+
+  // Kinematics: "auto" is finite (total Lagrangian) as soon as bodies can
+  // move apart and rotate (more than one body, or any contact), else small.
+  model.finite_strain =
+      kinematics == "finite" ||
+      (kinematics == "auto" && (model.bodies.size() > 1 || !model.contacts.empty()));
 
   // Time
   {

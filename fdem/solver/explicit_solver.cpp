@@ -70,7 +70,7 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
 
 void ExplicitSolver::rebuild_mesh_data()
 {
-  elements_.build(x_, cells_, section_, model_.sections, model_.mesh.source);
+  elements_.build(x_, cells_, section_, model_.sections, model_.mesh.source, model_.finite_strain);
   const std::size_t nn = x_.size() / 2;
   std::vector<double> m(nn, 0.0);
   elements_.add_lumped_mass(m);
@@ -149,16 +149,15 @@ void ExplicitSolver::step(double t_stop)
   const double tn = t_;
   const std::size_t nd = u_.size();
   std::fill(slots_.begin(), slots_.end(), 0.0);
-  double k_correction = 0, load_uf = 0, contact_dissipation = 0;
+  double k_correction = 0, contact_dissipation = 0;
   const std::span<double> s_strain(slots_.data(), threads_);
   double* s_kin = slots_.data() + threads_;
   double* s_diss = slots_.data() + 2 * threads_;
 
 #pragma omp parallel num_threads(threads_) if (threads_ > 1)
   {
-    // The strain energy 1/2 u_n.K.u_n comes from the node loop as
-    // 1/2 u_n.f_int (f holds f_int - f_ext there; the loads are added back).
-    elements_.add_internal_forces(u_, f_, false, s_strain);
+    // Internal forces and the strain energy at u_n (per-thread slots).
+    elements_.add_internal_forces(u_, f_, true, s_strain);
 
 #pragma omp single
     {
@@ -166,13 +165,12 @@ void ExplicitSolver::step(double t_stop)
       // rule in u: W += 1/2 (u_n - u_{n-1}) (F_{n-1} + F_n).
       double work = 0;
       if (!contact_.empty())
-        energy_.contact = contact_.add_forces(x_, u_, f_, contact_dissipation, load_uf);
+        energy_.contact = contact_.add_forces(x_, u_, f_, contact_dissipation);
       for (std::size_t i = 0; i < model.loads.size(); ++i)
       {
         const auto& l = model.loads[i];
         const double F = l.value * model.functions[l.function](tn);
         f_[l.dof] -= F;
-        load_uf += u_[l.dof] * F;
         work += 0.5 * dt_old * v_[l.dof] * (load_prev_[i] + F);
         load_prev_[i] = F;
       }
@@ -201,7 +199,7 @@ void ExplicitSolver::step(double t_stop)
     // Each thread updates its own contiguous range of dofs (whole cache
     // lines); the loop vectorises, and no barrier is needed after it.
     const int tid = omp_get_thread_num(), nt = omp_get_num_threads();
-    double kin = 0, diss = 0, uf = 0;
+    double kin = 0, diss = 0;
     const double* __restrict minv = minv_.data();
     const double* __restrict mass = mass_.data();
     double* __restrict f = f_.data();
@@ -213,7 +211,7 @@ void ExplicitSolver::step(double t_stop)
     const std::int64_t i0 = std::min(nd_i, tid * chunk), i1 = std::min(nd_i, i0 + chunk);
     if (alpha > 0)
     {
-#pragma omp simd reduction(+ : kin, diss, uf)
+#pragma omp simd reduction(+ : kin, diss)
       for (std::int64_t i = i0; i < i1; ++i)
       {
         const double vo = v[i];
@@ -224,7 +222,6 @@ void ExplicitSolver::step(double t_stop)
         const double vm = vo + w * (vn - vo);
         kin += 0.5 * mass[i] * vm * vm;
         diss += dtbar * al * mass[i] * vo * vm;
-        uf += u[i] * f[i];
         v[i] = vn;
         u[i] += dt * vn;
         f[i] = 0;
@@ -232,7 +229,7 @@ void ExplicitSolver::step(double t_stop)
     }
     else
     {
-#pragma omp simd reduction(+ : kin, uf)
+#pragma omp simd reduction(+ : kin)
       for (std::int64_t i = i0; i < i1; ++i)
       {
         const double vo = v[i];
@@ -241,21 +238,18 @@ void ExplicitSolver::step(double t_stop)
         a[i] = minv[i] != 0 ? acc : a[i];
         const double vm = vo + w * (vn - vo);
         kin += 0.5 * mass[i] * vm * vm;
-        uf += u[i] * f[i];
         v[i] = vn;
         u[i] += dt * vn;
         f[i] = 0;
       }
     }
-    s_strain[tid] = uf;
     s_kin[tid] = kin;
     s_diss[tid] = diss;
   }
 
-  double uf = load_uf, kin = k_correction, diss = 0;
+  double strain = 0, kin = k_correction, diss = 0;
   for (int t = 0; t < threads_; ++t)
-    uf += s_strain[t], kin += s_kin[t], diss += s_diss[t];
-  const double strain = 0.5 * uf;
+    strain += s_strain[t], kin += s_kin[t], diss += s_diss[t];
   energy_.strain = strain;
   energy_.kinetic = kin;
   energy_.dissipated += diss + contact_dissipation;

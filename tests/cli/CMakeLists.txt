@@ -98,6 +98,9 @@ fdem_cli_test(missing_group 2
 fdem_cli_test(unknown_material 2
               "unknown_material[.]toml:6:[0-9]+: parts.0.[.]material = 'unobtainium': unknown material [(]known: .*aluminium"
               ARGS check ${D}/unknown_material.toml)
+fdem_cli_test(bad_kinematics 2
+              "bad_kinematics[.]toml:[0-9]+:[0-9]+: kinematics = 'large': must be .auto., .finite. [(]total Lagrangian[)] or .small. [(]linear[)]"
+              ARGS check ${D}/bad_kinematics.toml)
 # Contact between bodies (issue 3): unknown body, non-positive penalty, negative friction.
 fdem_cli_test(contact_unknown_body 2
               "contact_unknown_body[.]toml:[0-9]+:[0-9]+: contact.0.[.]bodies = .*: no body named 'ghost' [(]bodies: continuum[)]"

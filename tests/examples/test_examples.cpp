@@ -41,9 +41,12 @@ std::vector<double> column(const std::filesystem::path& file, const std::string&
 }
 } // namespace
 
-// The clamped four-ply beam under a 400 N triangular pulse (linear,
-// uncracked). Reference values are from this code (a regression check, not a
-// verification): the peak midpoint deflection and its time. Tolerance 0.5%:
+// The clamped four-ply beam under a 400 N triangular pulse: the paper's
+// linear, uncracked analysis (kinematics = "small"). Reference values are
+// from this code (a regression check, not a verification): the peak
+// midpoint deflection. (With kinematics = "finite" the membrane stiffening
+// of the clamped beam keeps the late peaks below the first, -0.2304 mm at
+// 87.5 us.) Tolerance 0.5%:
 // the run is deterministic; the margin only absorbs compiler and gmsh
 // round-off in the mesh. The energy audit must close to 1e-4.
 TEST(Examples, BeamImpact)

@@ -102,11 +102,10 @@ TEST(Bodies, SeparationGivesEachBodyItsOwnNodes)
 
 // Oblique impact with friction: total linear momentum to 1e-10 relative
 // (round-off), friction dissipates, the energy audit closes within 1%.
-// The angular momentum of the whole system is not asserted here: the
-// small-strain triangles are not objective under rotation (their internal
-// forces have the moment sum u x f_int != 0), which needs the geometrically
-// nonlinear element of a later step; the contact forces themselves conserve
-// it exactly (next test).
+//
+// Angular momentum to 1e-8: the contact forces balance in moment at the
+// current positions (next test) and the total Lagrangian triangles' internal
+// forces have zero moment (P F^T symmetric).
 TEST(Contact, ObliqueFrictionalImpactConservesMomentum)
 {
   const auto mat = test::isotropic(70000, 0.3, 2.7e-9);
@@ -135,6 +134,7 @@ TEST(Contact, ObliqueFrictionalImpactConservesMomentum)
   EXPECT_NEAR(p1[0], p0[0], 1e-10 * pscale);
   EXPECT_NEAR(p1[1], p0[1], 1e-10 * pscale);
   EXPECT_LT(s.energies().error(), 0.01);
+  EXPECT_NEAR(p1[2], p0[2], 1e-8 * std::abs(p0[2]));
   std::printf("momentum (%.6e, %.6e) -> (%.6e, %.6e); angular %.9e -> %.9e; friction loss %.3e of "
               "%.3e; energy error %.2e; %ld rebuilds\n",
               p0[0], p0[1], p1[0], p1[1], p0[2], p1[2], dissipated_check, s.energies().initial,
@@ -158,15 +158,18 @@ TEST(Contact, ElasticBarImpactDurationAndEnergy)
     m.initial_velocity[2 * n] = m.mesh.x[2 * n] > L + 0.005 ? -v0 : v0;
   solver::ExplicitSolver s(m);
   const double c = std::sqrt(E / rho);
-  double t_start = -1, t_end = -1, max_err = 0;
+  double t_start = -1, t_end = -1, max_err = 0, c_max = 0;
   while (s.station_time() < 0.01 / (2 * v0) + 3 * L / c)
   {
     s.step();
     const bool in_contact = s.contact().stats().active > 0;
     if (in_contact && t_start < 0)
       t_start = s.station_time();
-    if (in_contact)
-      t_end = s.station_time(); // the last station in contact
+    // The end of the contact: the last station with more than 1% of the peak
+    // penalty energy (light touches while the bars separate do not count).
+    c_max = std::max(c_max, s.energies().contact);
+    if (in_contact && s.energies().contact > 0.01 * c_max)
+      t_end = s.station_time();
     if (t_start >= 0)
       max_err = std::max(max_err, s.energies().error());
   }
@@ -219,8 +222,8 @@ TEST(Contact, ForcesBalanceInForceAndMoment)
         u[2 * n + 1] = std::sin(th) * X + std::cos(th) * Y - Y + dy;
       }
     std::fill(f.begin(), f.end(), 0.0);
-    double diss = 0, udf = 0;
-    c.add_forces(x0, u, f, diss, udf);
+    double diss = 0;
+    c.add_forces(x0, u, f, diss);
     double fx = 0, fy = 0, mz = 0, fabs_sum = 0;
     for (std::int32_t n = 0; n < s.num_nodes(); ++n)
     {

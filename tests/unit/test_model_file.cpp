@@ -177,6 +177,9 @@ Physical Curve("left") = {4, 7}; Physical Curve("interface") = {3};
   const auto shared = one.mesh.find_group("interface")->nodes.size();
   EXPECT_EQ(two.mesh.num_nodes(), one.mesh.num_nodes() + static_cast<std::int32_t>(shared));
   ASSERT_EQ(two.bodies.size(), 2u);
+  // kinematics = "auto": small for one body, finite with bodies and contact.
+  EXPECT_FALSE(one.finite_strain);
+  EXPECT_TRUE(two.finite_strain);
   ASSERT_EQ(two.contacts.size(), 1u);
   EXPECT_EQ(two.contacts[0].body_a, 0);
   EXPECT_EQ(two.contacts[0].body_b, 1);

@@ -54,8 +54,9 @@ TEST(BlockSchedule, BlocksOfOneColourShareNoNode)
 }
 
 // Patch test (static): a linear displacement field gives the exact uniform
-// strain and stress in every element of an irregular mesh, and zero internal
-// force at every interior node (to round-off: 1e-10 relative).
+// (Green-Lagrange) strain and (Cauchy) stress in every element of an
+// irregular mesh, and zero internal force at every interior node (to
+// round-off: 1e-10 relative).
 TEST(PatchTest, UniformStrainIsExactOnIrregularMesh)
 {
   auto mesh = mesh::make_rectangle(2, 1, 12, 7);
@@ -73,19 +74,35 @@ TEST(PatchTest, UniformStrainIsExactOnIrregularMesh)
   }
   std::vector<double> eps(3 * el.size()), sig(3 * el.size()), f(u.size(), 0.0);
   el.strain_stress(u, eps, sig);
+  // Expected: H = du/dX is uniform, E = (H + H^T + H^T H) / 2, S = Q E,
+  // sigma = F S F^T / J (the element is total Lagrangian).
+  const double H[2][2] = {{exx, 0.5 * gxy}, {0.5 * gxy, eyy}};
+  double E[2][2];
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j)
+      E[i][j] = 0.5 * (H[i][j] + H[j][i] + H[0][i] * H[0][j] + H[1][i] * H[1][j]);
   const auto& Q = model.sections[0].Q;
-  const double sx = Q[0] * exx + Q[1] * eyy + Q[2] * gxy;
-  const double sy = Q[3] * exx + Q[4] * eyy + Q[5] * gxy;
-  const double sxy = Q[6] * exx + Q[7] * eyy + Q[8] * gxy;
-  const double smax = std::max({std::abs(sx), std::abs(sy), std::abs(sxy)});
+  const double Sv[3] = {Q[0] * E[0][0] + Q[1] * E[1][1] + Q[2] * 2 * E[0][1],
+                        Q[3] * E[0][0] + Q[4] * E[1][1] + Q[5] * 2 * E[0][1],
+                        Q[6] * E[0][0] + Q[7] * E[1][1] + Q[8] * 2 * E[0][1]};
+  const double S[2][2] = {{Sv[0], Sv[2]}, {Sv[2], Sv[1]}};
+  const double F[2][2] = {{1 + H[0][0], H[0][1]}, {H[1][0], 1 + H[1][1]}};
+  const double J = F[0][0] * F[1][1] - F[0][1] * F[1][0];
+  double sg[2][2] = {{0, 0}, {0, 0}};
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j)
+      for (int k = 0; k < 2; ++k)
+        for (int l = 0; l < 2; ++l)
+          sg[i][j] += F[i][k] * S[k][l] * F[j][l] / J;
+  const double smax = std::max({std::abs(sg[0][0]), std::abs(sg[1][1]), std::abs(sg[0][1])});
   for (std::int32_t e = 0; e < el.size(); ++e)
   {
-    ASSERT_NEAR(eps[3 * e], exx, 1e-10 * exx);
-    ASSERT_NEAR(eps[3 * e + 1], eyy, 1e-10 * exx);
-    ASSERT_NEAR(eps[3 * e + 2], 0.5 * gxy, 1e-10 * exx);
-    ASSERT_NEAR(sig[3 * e], sx, 1e-10 * smax);
-    ASSERT_NEAR(sig[3 * e + 1], sy, 1e-10 * smax);
-    ASSERT_NEAR(sig[3 * e + 2], sxy, 1e-10 * smax);
+    ASSERT_NEAR(eps[3 * e], E[0][0], 1e-10 * exx);
+    ASSERT_NEAR(eps[3 * e + 1], E[1][1], 1e-10 * exx);
+    ASSERT_NEAR(eps[3 * e + 2], E[0][1], 1e-10 * exx);
+    ASSERT_NEAR(sig[3 * e], sg[0][0], 1e-10 * smax);
+    ASSERT_NEAR(sig[3 * e + 1], sg[1][1], 1e-10 * smax);
+    ASSERT_NEAR(sig[3 * e + 2], sg[0][1], 1e-10 * smax);
   }
   double e_dummy = 0;
   el.add_internal_forces(u, f, false, std::span<double>(&e_dummy, 1));
@@ -165,9 +182,16 @@ TEST(StableStep, ElementBoundIsBelowTheMeshLimitAndTight)
     double lambda = 0;
     for (int it = 0; it < 3000; ++it)
     {
+      // K x by a tiny displacement (the element is geometrically nonlinear).
+      constexpr double eps = 1e-9;
+      std::vector<double> xe(x.size());
+      for (std::size_t i = 0; i < x.size(); ++i)
+        xe[i] = eps * x[i];
       std::fill(y.begin(), y.end(), 0.0);
       double e = 0;
-      el.add_internal_forces(x, y, false, std::span<double>(&e, 1));
+      el.add_internal_forces(xe, y, false, std::span<double>(&e, 1));
+      for (auto& yi : y)
+        yi /= eps;
       double num = 0, den = 0;
       for (std::size_t i = 0; i < x.size(); ++i)
       {
@@ -300,4 +324,41 @@ TEST(EnergyAudit, ReactionAndLoadWorkBalanceTheEnergy)
     s.step();
   EXPECT_GT(s.energies().external_work, 0);
   EXPECT_LT(s.energies().error(), 1e-3);
+}
+
+// Objectivity: a rigid rotation by 30 degrees gives no strain and no stress
+// with the total Lagrangian ("finite") triangles (to round-off), and a
+// spurious stress of order E theta^2 with small-strain kinematics.
+TEST(Kinematics, RigidRotationIsStressFreeOnlyWithFiniteKinematics)
+{
+  for (bool finite : {true, false})
+  {
+    auto model = test::model_on(mesh::make_rectangle(2, 1, 8, 4), test::t300(), 20.0);
+    model.finite_strain = finite;
+    solver::ExplicitSolver s(model);
+    const auto x = s.coordinates();
+    const double th = 30.0 * 3.14159265358979323846 / 180.0;
+    std::vector<double> u(x.size());
+    for (std::size_t n = 0; n < x.size() / 2; ++n)
+    {
+      const double X = x[2 * n], Y = x[2 * n + 1];
+      u[2 * n] = std::cos(th) * X - std::sin(th) * Y - X;
+      u[2 * n + 1] = std::sin(th) * X + std::cos(th) * Y - Y;
+    }
+    const auto& el = s.elements();
+    std::vector<double> eps(3 * el.size()), sig(3 * el.size()), f(u.size(), 0.0);
+    el.strain_stress(u, eps, sig);
+    double e = 0;
+    el.add_internal_forces(u, f, false, std::span<double>(&e, 1));
+    const double smax = max_abs(sig), fmax = max_abs(f);
+    const double scale = model.sections[0].Q[0]; // MPa
+    if (finite)
+    {
+      EXPECT_LT(smax, 1e-12 * scale);
+      EXPECT_LT(max_abs(eps), 1e-14);
+      EXPECT_LT(fmax, 1e-12 * scale);
+    }
+    else
+      EXPECT_GT(smax, 1e-2 * scale); // theta^2 / 2 = 0.137 of strain
+  }
 }

@@ -47,11 +47,14 @@ namespace fdem::verification
 namespace
 {
 
-constexpr double bar_length = 100.0;   // mm
-constexpr double bar_height = 1.0;     // mm
-constexpr double E = 200000.0;         // MPa
-constexpr double rho = 8.0e-9;         // t/mm^3
-constexpr double v0 = 1000.0;          // mm/s (1 m/s): strain v0 / c = 2e-4
+constexpr double bar_length = 100.0; // mm
+constexpr double bar_height = 1.0;   // mm
+constexpr double E = 200000.0;       // MPa
+constexpr double rho = 8.0e-9;       // t/mm^3
+// 1 mm/s: strain v0 / c = 2e-7. The elements are geometrically nonlinear
+// (total Lagrangian); at this amplitude the deviation from the linear
+// d'Alembert solution, O(strain), is far below the discretisation errors.
+constexpr double v0 = 1.0;             // mm/s
 constexpr double probe_x = 50.0;       // mm
 constexpr double window_margin = 10.0; // mm of travel kept clear of front and reflection
 
