@@ -15,6 +15,7 @@ add_library(fdem
   model/time_function.cpp
   mesh/bodies.cpp
   contact/penalty_contact.cpp
+  contact/cohesive_law.cpp
   solver/explicit_solver.cpp
 )
 add_library(fdem::fdem ALIAS fdem)
