@@ -16,6 +16,7 @@ add_library(fdem
   mesh/bodies.cpp
   contact/penalty_contact.cpp
   contact/cohesive_law.cpp
+  contact/bonded_interface.cpp
   solver/explicit_solver.cpp
 )
 add_library(fdem::fdem ALIAS fdem)

@@ -266,6 +266,13 @@ double PenaltyContact2D::add_forces(std::span<const double> x0, std::span<const 
     while (k1 < nk && cand_node_[k1] == i)
       ++k1;
     const std::int32_t ns_ = node_[i];
+    if (static_cast<std::size_t>(ns_) < excluded_.size() && excluded_[ns_])
+    {
+      for (std::size_t k = k0; k < k1; ++k)
+        cand_active_[k] = 0, cand_tau_[k] = 0;
+      k0 = k1;
+      continue;
+    }
     const double xs = X(ns_, 0), ys = X(ns_, 1);
     const double xs_p = x_prev_[2 * i], ys_p = x_prev_[2 * i + 1];
     struct Geo

@@ -53,6 +53,10 @@ public:
   /// stable step.
   double max_omega_squared(std::span<const double> node_mass) const;
 
+  /// Nodes (by mesh index) that take no part as contactors, such as nodes
+  /// held by an intact bond; the span must outlive the contact set.
+  void set_excluded_nodes(std::span<const std::uint8_t> excluded) { excluded_ = excluded; }
+
   const ContactStats& stats() const { return stats_; }
   std::size_t memory_bytes() const;
   double skin() const { return skin_; }
@@ -80,6 +84,7 @@ private:
   std::vector<double> x_prev_;         ///< boundary node positions at the previous step
   std::vector<std::int32_t> seg_bidx_; ///< boundary-node indices of the segment ends
   bool first_call_ = true;
+  std::span<const std::uint8_t> excluded_;
   double skin_ = 0, max_seg_ = 0;
   bool built_ = false;
   ContactStats stats_;

@@ -2,6 +2,7 @@
 /// A model resolved to mesh indices: what the solver needs, nothing of the
 /// file it came from except names for messages and output.
 
+#include "contact/bonded_interface.h"
 #include "contact/penalty_contact.h"
 #include "element/tri3_plane_stress.h"
 #include "mesh/mesh.h"
@@ -89,6 +90,8 @@ struct Model
   std::vector<std::string> bodies = {"continuum"};
   std::vector<std::int32_t> body_of_cell;
   std::vector<ContactPair> contacts;
+  /// Bonded interfaces between bodies (found at t = 0 by proximity).
+  std::vector<contact::InterfaceSpec> interfaces;
   std::vector<TimeFunction> functions; ///< functions[0] is the constant 1
   std::vector<DofLoad> loads;
   std::vector<DofConstraint> constraints;

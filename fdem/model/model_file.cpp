@@ -494,6 +494,82 @@ Model read_model(const std::filesystem::path& path)
     model.contacts.push_back(pair);
   }
 
+  // Bonded interfaces between bodies
+  {
+    const auto ifs = top.tables("interfaces");
+    for (std::size_t k = 0; k < ifs.size(); ++k)
+    {
+      const auto& t = ifs[k];
+      contact::InterfaceSpec sp;
+      const auto names = t.strings("bodies");
+      if (names.size() != 2 || names[0] == names[1])
+        t.fail("bodies", "must name two different bodies");
+      std::int32_t ids[2] = {-1, -1};
+      for (int j = 0; j < 2; ++j)
+      {
+        for (std::size_t i = 0; i < model.bodies.size(); ++i)
+          if (model.bodies[i] == names[j])
+            ids[j] = static_cast<std::int32_t>(i);
+        if (ids[j] < 0)
+        {
+          std::string known;
+          for (const auto& b : model.bodies)
+            known += (known.empty() ? "" : ", ") + b;
+          t.fail("bodies", fmt::format("no body named '{}' (bodies: {})", names[j], known));
+        }
+      }
+      sp.body_a = ids[0];
+      sp.body_b = ids[1];
+      sp.name = fmt::format("{}-{}", names[0], names[1]);
+      sp.tolerance = t.positive("tolerance");
+      sp.transition = t.boolean("transition", false);
+      sp.law.penalty = t.positive("penalty");
+      if (sp.transition)
+      {
+        // Never fails: strengths and energies are not used.
+        sp.law.normal_strength = sp.law.shear_strength = 1e300;
+        sp.law.GIc = sp.law.GIIc = 1e300;
+      }
+      else
+      {
+        sp.law.normal_strength = t.positive("normal_strength");
+        sp.law.shear_strength = t.positive("shear_strength");
+        sp.law.GIc = t.positive("GIc");
+        sp.law.GIIc = t.positive("GIIc");
+        sp.law.eta = t.positive("eta", 1.0);
+        const std::string mm = t.string("mixed_mode", "benzeggagh-kenane");
+        if (mm == "benzeggagh-kenane")
+          sp.law.mixed_mode = contact::MixedMode::benzeggagh_kenane;
+        else if (mm == "power")
+          sp.law.mixed_mode = contact::MixedMode::power_law;
+        else
+          t.fail("mixed_mode", "must be \"benzeggagh-kenane\" or \"power\"");
+        if (const std::string why = contact::cohesive_law_problem(sp.law); !why.empty())
+          t.fail_table(fmt::format("interface '{}': {}", sp.name, why));
+      }
+      if (t.has("initial_crack"))
+      {
+        if (sp.transition)
+          t.fail("initial_crack", "a transition interface cannot have an initial crack");
+        const auto& g = group_ref(t, model, "initial_crack");
+        // Nodes of the crack that belong to one of the interface's bodies.
+        std::vector<std::int32_t> node_body(model.mesh.num_nodes(), -1);
+        for (std::int32_t c = 0; c < model.mesh.num_cells(); ++c)
+          for (auto cn : model.mesh.cell(c))
+            node_body[cn] = model.body_of_cell[c];
+        for (auto n : g.nodes)
+          if (node_body[n] == sp.body_a || node_body[n] == sp.body_b)
+            sp.cracked_nodes.push_back(n);
+        if (sp.cracked_nodes.empty())
+          t.fail("initial_crack", fmt::format("the group lies on no node of bodies '{}' and '{}'",
+                                              names[0], names[1]));
+        std::sort(sp.cracked_nodes.begin(), sp.cracked_nodes.end());
+      }
+      t.finish();
+      model.interfaces.push_back(std::move(sp));
+    }
+  }
+
   // Kinematics: "auto" is finite (total Lagrangian) as soon as bodies can
   // move apart and rotate (more than one body, or any contact), else small.
   model.finite_strain =

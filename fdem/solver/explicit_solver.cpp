@@ -43,6 +43,35 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   slots_.assign(3 * static_cast<std::size_t>(threads_), 0.0);
   dt_user_ = model.time.dt;
   rebuild_mesh_data();
+  // Bonds are found once, on the undeformed mesh; topology changes keep them.
+  if (!model.interfaces.empty())
+  {
+    const auto boundary = mesh::extract_boundary(cells_, static_cast<std::int32_t>(x_.size() / 2));
+    std::vector<double> seg_t(boundary.segment_cell.size());
+    for (std::size_t s = 0; s < seg_t.size(); ++s)
+      seg_t[s] = model.sections[section_[boundary.segment_cell[s]]].thickness;
+    const auto found = bonds_.build(boundary, node_body_, seg_t, x_, model.interfaces);
+    for (std::size_t k = 0; k < found.size(); ++k)
+      if (found[k] == 0)
+        throw InputError(fmt::format(
+            "{}: interfaces[{}] between bodies '{}' and '{}': no boundary node lies within "
+            "tolerance = {:g} mm of the other body's boundary",
+            model.file, k, model.bodies[model.interfaces[k].body_a],
+            model.bodies[model.interfaces[k].body_b], model.interfaces[k].tolerance));
+    for (std::size_t k = 0; k < found.size(); ++k)
+      if (!model.interfaces[k].cracked_nodes.empty() && bonds_.initially_cracked()[k] == 0)
+        throw InputError(fmt::format("{}: interfaces[{}].initial_crack lies on none of the "
+                                     "interface's bonds",
+                                     model.file, k));
+    std::vector<double> m1(x_.size() / 2);
+    for (std::size_t n = 0; n < m1.size(); ++n)
+      m1[n] = mass_[2 * n];
+    bond_omega2_ = bonds_.max_omega_squared(m1);
+    const double we = 2.0 / stable_.dt;
+    stable_.dt = 2.0 / std::sqrt(we * we + bond_omega2_);
+    stable_.length = stable_.dt * stable_.wave_speed;
+    contact_.set_excluded_nodes(bonds_.bonded_nodes());
+  }
   if (dt_user_ > 0 && model.time.check_stability && dt_user_ > stable_.dt)
     throw InputError(fmt::format(
         "{}: time.dt = {:.6g} exceeds the stable limit {:.6g} s (set by element {}, effective "
@@ -108,7 +137,7 @@ void ExplicitSolver::rebuild_mesh_data()
     contact_.build(boundary, node_body_, seg_t, x_, nb, std::move(laws), std::move(pair_law));
     // Contact springs stiffen the nodes: omega^2 = omega_e^2 + omega_c^2.
     std::vector<double> m1(m.begin(), m.end());
-    const double wc2 = contact_.max_omega_squared(m1);
+    const double wc2 = contact_.max_omega_squared(m1) + bond_omega2_;
     const double we = 2.0 / stable_.dt;
     stable_.dt = 2.0 / std::sqrt(we * we + wc2);
     stable_.length = stable_.dt * stable_.wave_speed;
@@ -166,6 +195,9 @@ void ExplicitSolver::step(double t_stop)
       double work = 0;
       if (!contact_.empty())
         energy_.contact = contact_.add_forces(x_, u_, f_, contact_dissipation);
+      if (!bonds_.empty())
+        energy_.contact = (contact_.empty() ? 0.0 : energy_.contact) +
+                          bonds_.add_forces(x_, u_, f_, contact_dissipation);
       for (std::size_t i = 0; i < model.loads.size(); ++i)
       {
         const auto& l = model.loads[i];
@@ -318,9 +350,9 @@ double ExplicitSolver::total_mass() const
 std::size_t ExplicitSolver::memory_bytes() const
 {
   auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
-  return contact_.memory_bytes() + b(body_) + b(node_body_) + b(x_) + b(cells_) + b(section_) +
-         b(u_) + b(v_) + b(a_) + b(f_) + b(mass_) + b(minv_) + b(load_prev_) + b(react_prev_) +
-         b(slots_) + elements_.memory_bytes();
+  return bonds_.memory_bytes() + contact_.memory_bytes() + b(body_) + b(node_body_) + b(x_) +
+         b(cells_) + b(section_) + b(u_) + b(v_) + b(a_) + b(f_) + b(mass_) + b(minv_) +
+         b(load_prev_) + b(react_prev_) + b(slots_) + elements_.memory_bytes();
 }
 
 } // namespace fdem::solver

@@ -67,6 +67,7 @@ public:
 
   const element::Tri3PlaneStress& elements() const { return elements_; }
   const contact::PenaltyContact2D& contact() const { return contact_; }
+  const contact::BondedInterfaces2D& bonds() const { return bonds_; }
   /// Body of every node.
   std::span<const std::int32_t> node_body() const { return node_body_; }
   std::span<const double> coordinates() const { return x_; }
@@ -100,6 +101,8 @@ private:
   std::vector<std::int32_t> body_;      ///< body per cell
   std::vector<std::int32_t> node_body_; ///< body per node
   contact::PenaltyContact2D contact_;
+  contact::BondedInterfaces2D bonds_;
+  double bond_omega2_ = 0; ///< squared frequency the bonds add (stable step)
   element::Tri3PlaneStress elements_;
   element::StableStep stable_;
   int mesh_version_ = 0;

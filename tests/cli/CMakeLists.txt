@@ -101,6 +101,22 @@ fdem_cli_test(unknown_material 2
 fdem_cli_test(bad_kinematics 2
               "bad_kinematics[.]toml:[0-9]+:[0-9]+: kinematics = 'large': must be .auto., .finite. [(]total Lagrangian[)] or .small. [(]linear[)]"
               ARGS check ${D}/bad_kinematics.toml)
+# Bonded interfaces (issue 3): a model that runs, and bad input.
+fdem_cli_test(interface_ok 0 "done: [0-9]+ steps in .*final energy error"
+              CLEAN ${FDEM_CLI_OUT}/interface_ok
+              ARGS run ${D}/interface_ok.toml --out ${FDEM_CLI_OUT}/interface_ok --threads 1)
+fdem_cli_test(interface_no_bonds 2
+              "interface_no_bonds[.]toml: interfaces.0. between bodies 'lower' and 'upper': no boundary node lies within tolerance = 0[.]01 mm"
+              ARGS check ${D}/interface_no_bonds.toml)
+fdem_cli_test(interface_zero_penalty 2
+              "interface_zero_penalty[.]toml:[0-9]+:[0-9]+: interfaces.0.[.]penalty = 0: must be positive"
+              ARGS check ${D}/interface_zero_penalty.toml)
+fdem_cli_test(interface_negative_strength 2
+              "interface_negative_strength[.]toml:[0-9]+:[0-9]+: interfaces.0.[.]normal_strength = -5: must be positive"
+              ARGS check ${D}/interface_negative_strength.toml)
+fdem_cli_test(interface_crack_off_interface 2
+              "interface_crack_off_interface[.]toml: interfaces.0.[.]initial_crack lies on none of the interface's bonds"
+              ARGS check ${D}/interface_crack_off_interface.toml)
 # Contact between bodies (issue 3): unknown body, non-positive penalty, negative friction.
 fdem_cli_test(contact_unknown_body 2
               "contact_unknown_body[.]toml:[0-9]+:[0-9]+: contact.0.[.]bodies = .*: no body named 'ghost' [(]bodies: continuum[)]"

@@ -243,3 +243,52 @@ TEST(Contact, ForcesBalanceInForceAndMoment)
   EXPECT_LT(max_rel_force, 1e-13);
   EXPECT_LT(max_rel_moment, 1e-13);
 }
+
+// A bar of two non-matching meshes (h = 0.25 and 0.2, 4 and 5 elements over
+// the height) bonded end to end by a transition interface carries a uniform
+// stress: every element within 1% of the single-mesh solution E * strain
+// (the interface compliance 1/K adds h / (100 L) = 2.5e-4 of the stretch).
+// Pulled quasi-statically (a ramp over 100 wave transits, mass damping).
+TEST(BondedInterface, NonMatchingTransitionCarriesUniformStress)
+{
+  const double E = 2e5, rho = 8e-9, L = 5;
+  const auto mat = test::isotropic(E, 0.3, rho);
+  auto m = two_bodies(mesh::make_rectangle(L, 1, 20, 4), mesh::make_rectangle(L, 1, 25, 5), L, 0.0,
+                      mat, {1.0, 0.0, 0.0});
+  m.contacts.clear();
+  contact::InterfaceSpec sp;
+  sp.body_a = 0;
+  sp.body_b = 1;
+  sp.transition = true;
+  sp.tolerance = 1e-6;
+  sp.law.penalty = 100 * E / 0.2;
+  sp.law.normal_strength = sp.law.shear_strength = sp.law.GIc = sp.law.GIIc = 1e300;
+  m.interfaces.push_back(sp);
+  m.finite_strain = false;
+  // Left end: roller in x, one point fixed in y; right end pulled in x.
+  test::fix_group(m, "left", 0);
+  m.constraints.push_back({2 * m.mesh.find_group("left")->nodes.front() + 1,
+                           model::ConstraintKind::fixed, 0.0, 0, "left"});
+  const double c = std::sqrt(E / rho), T = 100 * 2 * L / c, stretch = 1e-3 * 2 * L;
+  m.functions.emplace_back("ramp", std::vector<double>{0, T}, std::vector<double>{0, 1});
+  for (auto n : m.mesh.find_group("right_b")->nodes)
+    m.constraints.push_back({2 * n, model::ConstraintKind::displacement, stretch, 1, "right"});
+  m.mass_damping = 2 * c / (2 * L); // about critical for the first mode
+  solver::ExplicitSolver s(m);
+  EXPECT_GT(s.bonds().stats().bonds, 0);
+  const double t_end = std::getenv("FDEM_TEND") ? std::atof(std::getenv("FDEM_TEND")) * T : 1.5 * T;
+  while (s.station_time() < t_end)
+    s.step(t_end);
+  std::vector<double> u(s.displacement().size());
+  s.displacement_at_station(u);
+  const auto& el = s.elements();
+  std::vector<double> eps(3 * el.size()), sig(3 * el.size());
+  el.strain_stress(u, eps, sig);
+  const double expected = E * stretch / (2 * L);
+  double worst = 0;
+  for (std::int32_t e = 0; e < el.size(); ++e)
+    worst = std::max(worst, std::abs(sig[3 * e] - expected) / expected);
+  std::printf("bonds %ld; sigma_xx expected %.4f MPa, worst element deviation %.3e\n",
+              static_cast<long>(s.bonds().stats().bonds), expected, worst);
+  EXPECT_LT(worst, 0.01);
+}

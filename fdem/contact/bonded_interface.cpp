@@ -1,0 +1,206 @@
+#include "contact/bonded_interface.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <unordered_map>
+
+namespace fdem::contact
+{
+
+std::vector<std::int64_t> BondedInterfaces2D::build(const mesh::Boundary& boundary,
+                                                    std::span<const std::int32_t> node_body,
+                                                    std::span<const double> segment_thickness,
+                                                    std::span<const double> x0,
+                                                    std::vector<InterfaceSpec> specs)
+{
+  specs_ = std::move(specs);
+  node_.clear(), seg_a_.clear(), seg_b_.clear(), spec_.clear();
+  xi_.clear(), area_.clear(), gn0_.clear(), state_.clear();
+  const auto nn = static_cast<std::int32_t>(node_body.size());
+  bonded_.assign(nn, 0);
+  bond_count_.assign(nn, 0);
+  std::vector<std::int64_t> found(specs_.size(), 0);
+  initially_cracked_.assign(specs_.size(), 0);
+  const std::int32_t ns = boundary.num_segments();
+
+  // Tributary area of each boundary node (half its segments times thickness).
+  std::vector<double> area(nn, 0.0);
+  double hmax = 0;
+  for (std::int32_t s = 0; s < ns; ++s)
+  {
+    const std::int32_t a = boundary.segments[2 * s], b = boundary.segments[2 * s + 1];
+    const double len = std::hypot(x0[2 * b] - x0[2 * a], x0[2 * b + 1] - x0[2 * a + 1]);
+    hmax = std::max(hmax, len);
+    area[a] += 0.5 * len * segment_thickness[s];
+    area[b] += 0.5 * len * segment_thickness[s];
+  }
+
+  // Segments binned on a grid of cells of size >= the longest segment plus
+  // the largest tolerance: a node's candidates are in its 3x3 cells.
+  double tol_max = 0;
+  for (const auto& sp : specs_)
+    tol_max = std::max(tol_max, sp.tolerance);
+  const double h = hmax + 2 * tol_max;
+  std::unordered_map<std::int64_t, std::vector<std::int32_t>> grid;
+  auto key = [](std::int64_t i, std::int64_t j) { return i * 73856093LL ^ j * 19349663LL; };
+  for (std::int32_t s = 0; s < ns; ++s)
+  {
+    const std::int32_t a = boundary.segments[2 * s], b = boundary.segments[2 * s + 1];
+    const double cx = 0.5 * (x0[2 * a] + x0[2 * b]), cy = 0.5 * (x0[2 * a + 1] + x0[2 * b + 1]);
+    grid[key(static_cast<std::int64_t>(std::floor(cx / h)),
+             static_cast<std::int64_t>(std::floor(cy / h)))]
+        .push_back(s);
+  }
+
+  for (std::size_t k = 0; k < specs_.size(); ++k)
+  {
+    const auto& sp = specs_[k];
+    for (const std::int32_t n : boundary.nodes)
+    {
+      const std::int32_t bn = node_body[n];
+      if (bn != sp.body_a && bn != sp.body_b)
+        continue;
+      const std::int32_t other = bn == sp.body_a ? sp.body_b : sp.body_a;
+      const double px = x0[2 * n], py = x0[2 * n + 1];
+      const auto ix = static_cast<std::int64_t>(std::floor(px / h));
+      const auto iy = static_cast<std::int64_t>(std::floor(py / h));
+      double best = std::numeric_limits<double>::max(), best_xi = 0, best_gn = 0;
+      std::int32_t best_seg = -1;
+      for (std::int64_t di = -1; di <= 1; ++di)
+        for (std::int64_t dj = -1; dj <= 1; ++dj)
+        {
+          auto it = grid.find(key(ix + di, iy + dj));
+          if (it == grid.end())
+            continue;
+          for (const std::int32_t s : it->second)
+          {
+            const std::int32_t a = boundary.segments[2 * s], b = boundary.segments[2 * s + 1];
+            if (node_body[a] != other)
+              continue;
+            const double ex = x0[2 * b] - x0[2 * a], ey = x0[2 * b + 1] - x0[2 * a + 1];
+            const double l2 = ex * ex + ey * ey, l = std::sqrt(l2);
+            const double xi = ((px - x0[2 * a]) * ex + (py - x0[2 * a + 1]) * ey) / l2;
+            if (xi < -1e-9 || xi > 1 + 1e-9)
+              continue;
+            const double gn = ((px - x0[2 * a]) * ey - (py - x0[2 * a + 1]) * ex) / l;
+            // Facing boundaries: within the tolerance, on either side
+            // (meshes of neighbouring plies may overlap slightly).
+            const double d = std::abs(gn);
+            if (d <= sp.tolerance && d < best)
+              best = d, best_seg = s, best_xi = std::clamp(xi, 0.0, 1.0), best_gn = gn;
+          }
+        }
+      if (best_seg < 0)
+        continue;
+      node_.push_back(n);
+      seg_a_.push_back(boundary.segments[2 * best_seg]);
+      seg_b_.push_back(boundary.segments[2 * best_seg + 1]);
+      spec_.push_back(static_cast<std::int32_t>(k));
+      xi_.push_back(best_xi);
+      area_.push_back(0.5 * area[n]);
+      gn0_.push_back(best_gn);
+      CohesiveState st;
+      if (std::binary_search(sp.cracked_nodes.begin(), sp.cracked_nodes.end(), n))
+      {
+        st.damage = 1; // an initial crack: failed from the start, dissipates nothing
+        ++initially_cracked_[k];
+      }
+      state_.push_back(st);
+      ++found[k];
+    }
+  }
+  for (std::size_t i = 0; i < node_.size(); ++i)
+    if (state_[i].damage < 1)
+      ++bond_count_[node_[i]];
+  for (std::int32_t n = 0; n < nn; ++n)
+    bonded_[n] = bond_count_[n] > 0;
+  damage_out_.assign(node_.size(), 0.0);
+  stats_ = {};
+  stats_.bonds = static_cast<std::int64_t>(node_.size());
+  return found;
+}
+
+double BondedInterfaces2D::add_forces(std::span<const double> x0, std::span<const double> u,
+                                      std::span<double> f, double& dissipated)
+{
+  auto X = [&](std::int32_t n, int d) { return x0[2 * n + d] + u[2 * n + d]; };
+  double energy = 0;
+  BondStats st;
+  st.bonds = static_cast<std::int64_t>(node_.size());
+  for (std::size_t i = 0; i < node_.size(); ++i)
+  {
+    CohesiveState& cs = state_[i];
+    damage_out_[i] = cs.damage;
+    if (cs.damage >= 1)
+    {
+      ++st.failed;
+      continue;
+    }
+    const std::int32_t s = node_[i], a = seg_a_[i], b = seg_b_[i];
+    const double xa = X(a, 0), ya = X(a, 1), xb = X(b, 0), yb = X(b, 1);
+    const double ex = xb - xa, ey = yb - ya, len = std::hypot(ex, ey);
+    const double tx = ex / len, ty = ey / len, nx = ty, ny = -tx;
+    const double w = xi_[i];
+    const double px = (1 - w) * xa + w * xb, py = (1 - w) * ya + w * yb; // bonded material point
+    const double rx = X(s, 0) - px, ry = X(s, 1) - py;
+    const double dn = rx * nx + ry * ny - gn0_[i]; // opening along the target's normal
+    const double dt = rx * tx + ry * ty;           // sliding along the target
+    const auto& sp = specs_[spec_[i]];
+    double tn = 0, tt = 0;
+    if (sp.transition)
+    {
+      tn = sp.law.penalty * dn;
+      tt = sp.law.penalty * dt;
+      energy += area_[i] * 0.5 * sp.law.penalty * (dn * dn + dt * dt);
+      ++st.intact;
+    }
+    else
+    {
+      const auto r = cohesive_update(sp.law, cs, dn, dt);
+      tn = r.tn, tt = r.tt;
+      energy += area_[i] * r.stored;
+      dissipated += area_[i] * r.dissipated;
+      if (r.failed)
+      {
+        ++st.failed;
+        if (--bond_count_[s] == 0)
+          bonded_[s] = 0; // handed to frictional contact; no rebonding
+        damage_out_[i] = 1;
+        continue;
+      }
+      (cs.damage > 0 ? st.softening : st.intact) += 1;
+    }
+    // Force on the node: the traction pulls it back to the bonded point.
+    const double Fx = -area_[i] * (tn * nx + tt * tx), Fy = -area_[i] * (tn * ny + tt * ty);
+    // Target: -(1 - xi) F, -xi F and the couple lambda n that balances the
+    // moment of the pair exactly.
+    const double lambda = -(rx * Fy - ry * Fx) / len;
+    f[2 * s] -= Fx;
+    f[2 * s + 1] -= Fy;
+    f[2 * a] -= -(1 - w) * Fx + lambda * nx;
+    f[2 * a + 1] -= -(1 - w) * Fy + lambda * ny;
+    f[2 * b] -= -w * Fx - lambda * nx;
+    f[2 * b + 1] -= -w * Fy - lambda * ny;
+    damage_out_[i] = cs.damage;
+  }
+  stats_ = st;
+  return energy;
+}
+
+double BondedInterfaces2D::max_omega_squared(std::span<const double> node_mass) const
+{
+  double w2 = 0;
+  for (std::size_t i = 0; i < node_.size(); ++i)
+    w2 = std::max(w2, 4.0 * specs_[spec_[i]].law.penalty * area_[i] / node_mass[node_[i]]);
+  return w2;
+}
+
+std::size_t BondedInterfaces2D::memory_bytes() const
+{
+  auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
+  return b(node_) + b(seg_a_) + b(seg_b_) + b(spec_) + b(xi_) + b(area_) + b(gn0_) + b(state_) +
+         b(bonded_) + b(bond_count_) + b(damage_out_);
+}
+
+} // namespace fdem::contact

@@ -1,0 +1,80 @@
+#pragma once
+/// Bonded interfaces between discrete bodies (paper sections 2, 5, 7): node
+/// to segment bonds found at t = 0 by proximity (no interface elements, no
+/// matching nodes), the cohesive law of cohesive_law.h on the bond opening,
+/// no rebonding. Transition interfaces are bonds that never fail.
+
+#include "contact/cohesive_law.h"
+#include "mesh/bodies.h"
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace fdem::contact
+{
+
+struct InterfaceSpec
+{
+  std::int32_t body_a = 0, body_b = 0;
+  CohesiveLaw law;
+  double tolerance = 0;                    ///< largest node-segment distance that bonds, mm
+  bool transition = false;                 ///< never fails (FE/DE transition)
+  std::vector<std::int32_t> cracked_nodes; ///< nodes whose bonds start failed (sorted)
+  std::string name;                        ///< for messages
+};
+
+struct BondStats
+{
+  std::int64_t bonds = 0, intact = 0, softening = 0, failed = 0;
+};
+
+class BondedInterfaces2D
+{
+public:
+  /// Find the bonds: every boundary node of either body within `tolerance`
+  /// of a boundary segment of the other body (projection on the segment)
+  /// bonds to its closest such segment; each side gets half the node's
+  /// tributary area, so the pair of passes carries the interface traction
+  /// once. Returns, per interface, the number of bonds found.
+  std::vector<std::int64_t> build(const mesh::Boundary& boundary,
+                                  std::span<const std::int32_t> node_body,
+                                  std::span<const double> segment_thickness,
+                                  std::span<const double> x0, std::vector<InterfaceSpec> specs);
+
+  bool empty() const { return node_.empty(); }
+  /// Per interface: bonds that start failed (on its initial crack).
+  const std::vector<std::int64_t>& initially_cracked() const { return initially_cracked_; }
+
+  /// f -= bond forces at u; returns the stored energy; adds the energy
+  /// dissipated by damage growth in this step to `dissipated`.
+  double add_forces(std::span<const double> x0, std::span<const double> u, std::span<double> f,
+                    double& dissipated);
+
+  /// Nodes that still hold an intact (not failed) bond: contact leaves them
+  /// to the bond.
+  std::span<const std::uint8_t> bonded_nodes() const { return bonded_; }
+
+  /// Largest squared frequency a bond spring adds to a node (2 K A / m).
+  double max_omega_squared(std::span<const double> node_mass) const;
+
+  const BondStats& stats() const { return stats_; }
+  /// Per bond: damage, normal and shear opening, mixity (for output).
+  std::span<const double> damage() const { return damage_out_; }
+  std::size_t memory_bytes() const;
+
+private:
+  std::vector<InterfaceSpec> specs_;
+  // Bonds (flat arrays)
+  std::vector<std::int32_t> node_, seg_a_, seg_b_, spec_;
+  std::vector<double> xi_, area_, gn0_; ///< projection, area, initial normal gap
+  std::vector<CohesiveState> state_;
+  std::vector<std::uint8_t> bonded_;     ///< per mesh node
+  std::vector<std::int32_t> bond_count_; ///< intact bonds per mesh node
+  std::vector<double> damage_out_;
+  BondStats stats_;
+  std::vector<std::int64_t> initially_cracked_;
+};
+
+} // namespace fdem::contact
