@@ -304,6 +304,16 @@ RunSummary run(const model::Model& model, const RunOptions& options)
   j["history_rows"] = sum.history_rows;
   j["memory_bytes"] = solver.memory_bytes();
   j["critical_element"] = solver.stable_step().cell;
+  if (!solver.bonds().empty())
+  {
+    const auto& b = solver.bonds().stats();
+    j["bonds"] = {
+        {"total", b.bonds}, {"intact", b.intact}, {"softening", b.softening}, {"failed", b.failed}};
+  }
+  if (!solver.contact().empty())
+    j["contact"] = {{"candidates", solver.contact().stats().candidates},
+                    {"active", solver.contact().stats().active},
+                    {"rebuilds", solver.contact().stats().rebuilds}};
   io::write_file_atomic(options.out_dir / "run.json", j.dump(2) + "\n");
   return sum;
 }

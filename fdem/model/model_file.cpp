@@ -448,7 +448,37 @@ Model read_model(const std::filesystem::path& path)
     const auto at = p.numbers("at", 2);
     pr.x = at[0];
     pr.y = at[1];
-    pr.node = nearest_node(model.mesh, at[0], at[1], pr.distance);
+    if (p.has("body"))
+    {
+      // The nearest node of one body (nodes of different bodies can coincide,
+      // as on the two faces of a crack).
+      const std::string bname = p.string("body");
+      std::int32_t bid = -1;
+      for (std::size_t i = 0; i < model.bodies.size(); ++i)
+        if (model.bodies[i] == bname)
+          bid = static_cast<std::int32_t>(i);
+      if (bid < 0)
+        p.fail("body", "no body of that name");
+      std::vector<std::uint8_t> in_body(model.mesh.num_nodes(), 0);
+      for (std::int32_t c = 0; c < model.mesh.num_cells(); ++c)
+        if (model.body_of_cell[c] == bid)
+          for (auto n : model.mesh.cell(c))
+            in_body[n] = 1;
+      double best = std::numeric_limits<double>::max();
+      for (std::int32_t n = 0; n < model.mesh.num_nodes(); ++n)
+        if (in_body[n])
+        {
+          const double d = std::hypot(model.mesh.x[2 * n] - at[0], model.mesh.x[2 * n + 1] - at[1]);
+          if (d < best)
+            best = d, pr.node = n;
+        }
+      pr.distance = best;
+    }
+    else
+    {
+      p.accept("body");
+      pr.node = nearest_node(model.mesh, at[0], at[1], pr.distance);
+    }
     p.finish();
     model.probes.push_back(std::move(pr));
   }

@@ -41,14 +41,14 @@ std::vector<double> column(const std::filesystem::path& file, const std::string&
 }
 } // namespace
 
-// The clamped four-ply beam under a 400 N triangular pulse: the paper's
-// linear, uncracked analysis (kinematics = "small"). Reference values are
-// from this code (a regression check, not a verification): the peak
-// midpoint deflection. (With kinematics = "finite" the membrane stiffening
-// of the clamped beam keeps the late peaks below the first, -0.2304 mm at
-// 87.5 us.) Tolerance 0.5%:
-// the run is deterministic; the margin only absorbs compiler and gmsh
-// round-off in the mesh. The energy audit must close to 1e-4.
+// The clamped four-ply beam with an initial interlaminar crack under a
+// 400 N triangular pulse (examples/beam_impact). Reference values are from
+// this code (a regression check, not a verification): the peak midpoint
+// deflection (0.5%: the run is deterministic; the margin absorbs compiler
+// and gmsh round-off). Checked physics: the energy audit closes (contact
+// and bond penalties make it first order in dt: 5e-3), the faces of the
+// initial crack separate, and the bonds outside the crack hold (the initial
+// crack has 134 failed bonds; at most a few more may fail).
 TEST(Examples, BeamImpact)
 {
   const auto model = model::read_model(FDEM_SOURCE_DIR "/examples/beam_impact/beam.toml");
@@ -58,16 +58,33 @@ TEST(Examples, BeamImpact)
   opt.threads = 2;
   const auto sum = driver::run(model, opt);
   ASSERT_EQ(sum.status, "completed");
-  EXPECT_LT(sum.final_energy_error, 1e-4);
-  EXPECT_LT(sum.max_energy_error, 1e-4);
+  EXPECT_LT(sum.final_energy_error, 5e-3);
+  EXPECT_LT(sum.max_energy_error, 5e-3);
   const auto t = column(opt.out_dir / "history.csv", "time");
   const auto uy = column(opt.out_dir / "history.csv", "mid_top.uy");
+  const auto lo = column(opt.out_dir / "history.csv", "crack_mid_lower.uy");
+  const auto up = column(opt.out_dir / "history.csv", "crack_mid_upper.uy");
   std::size_t ipk = 0;
+  double max_open = 0;
   for (std::size_t i = 0; i < uy.size(); ++i)
+  {
     if (std::abs(uy[i]) > std::abs(uy[ipk]))
       ipk = i;
-  std::printf("peak midpoint deflection %.6f mm at %.2f us\n", uy[ipk], t[ipk] * 1e6);
-  EXPECT_NEAR(uy[ipk], -0.232398, 0.005 * 0.232398);
+    max_open = std::max(max_open, up[i] - lo[i]);
+  }
+  std::printf("peak midpoint deflection %.6f mm at %.2f us; largest crack opening %.4f mm\n",
+              uy[ipk], t[ipk] * 1e6, max_open);
+  EXPECT_NEAR(uy[ipk], 0.247146, 0.005 * 0.247146);
+  EXPECT_GT(max_open, 1e-2);
+  std::ifstream js(opt.out_dir / "run.json");
+  std::stringstream buf;
+  buf << js.rdbuf();
+  const std::string text = buf.str();
+  const auto pos = text.find("\"failed\": ");
+  ASSERT_NE(pos, std::string::npos);
+  const int failed = std::stoi(text.substr(pos + 10));
+  EXPECT_GE(failed, 130);
+  EXPECT_LE(failed, 150);
   EXPECT_TRUE(std::filesystem::exists(opt.out_dir / "results.xdmf"));
   EXPECT_TRUE(std::filesystem::exists(opt.out_dir / "results.h5"));
 }
