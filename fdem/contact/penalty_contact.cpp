@@ -309,14 +309,15 @@ double PenaltyContact2D::add_forces(std::span<const double> x0, std::span<const 
         prev = k;
     std::size_t best = nk;
     double tau_old = 0;
-    bool persistent = false;
+    [[maybe_unused]] bool persistent = false; // a contact carried over from the previous step
+    double xi_start = 0;                      // projection where the slip of this step starts
     Geo q{};
     if (prev != nk)
     {
       const Geo qp = geometry(prev);
       if (behind(qp))
       {
-        best = prev, q = qp, tau_old = cand_tau_[prev], persistent = true;
+        best = prev, q = qp, tau_old = cand_tau_[prev], persistent = true, xi_start = qp.xi_p;
       }
       else
       {
@@ -344,7 +345,7 @@ double PenaltyContact2D::add_forces(std::span<const double> x0, std::span<const 
             qp.xi < 1.5)
           best = prev, q = qp;
         if (best != nk)
-          tau_old = cand_tau_[prev], persistent = true;
+          tau_old = cand_tau_[prev], persistent = true, xi_start = q.xi_p;
       }
     }
     if (best == nk)
@@ -360,7 +361,7 @@ double PenaltyContact2D::add_forces(std::span<const double> x0, std::span<const 
         {
           // Bodies that start in contact: the least penetrated segment.
           if (-qk.g < best_depth)
-            best = k, q = qk, best_depth = -qk.g;
+            best = k, q = qk, best_depth = -qk.g, xi_start = qk.xi;
           continue;
         }
         // crossed during the step: not behind the segment before, behind now
@@ -368,8 +369,12 @@ double PenaltyContact2D::add_forces(std::span<const double> x0, std::span<const 
           continue;
         const double t = std::max(qk.g_p, 0.0) / (std::max(qk.g_p, 0.0) - qk.g);
         const double xi_cross = qk.xi_p + t * (qk.xi - qk.xi_p);
+        // The slip of the step is measured from the previous projection, as
+        // for a persistent contact: the friction force acts over the whole
+        // step in the time integration, so its work and the dissipation
+        // booked for it agree.
         if (xi_cross >= -1e-9 && xi_cross <= 1 + 1e-9 && t < first)
-          best = k, q = qk, first = t;
+          best = k, q = qk, first = t, xi_start = qk.xi_p;
       }
     }
     for (std::size_t k = k0; k < k1; ++k)
@@ -390,12 +395,12 @@ double PenaltyContact2D::add_forces(std::span<const double> x0, std::span<const 
     const double A = node_area_[i];
     const double p = law.normal_penalty * (-g); // normal traction, >= 0
     double tau = 0;
-    if (persistent && law.tangential_penalty > 0)
+    if (law.tangential_penalty > 0)
     {
       // Slip of the node along the target: its current and previous
       // positions projected on the target's current and previous
-      // configurations (Figure 5).
-      const double dgt = (q.xi - q.xi_p) * len;
+      // configurations (Figure 5), also on the step a contact starts.
+      const double dgt = (q.xi - xi_start) * len;
       const double trial = tau_old + law.tangential_penalty * dgt;
       const double limit = law.friction * p;
       if (std::abs(trial) > limit)
