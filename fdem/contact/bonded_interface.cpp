@@ -116,6 +116,11 @@ std::vector<std::int64_t> BondedInterfaces2D::build(const mesh::Boundary& bounda
   for (std::int32_t n = 0; n < nn; ++n)
     bonded_[n] = bond_count_[n] > 0;
   damage_out_.assign(node_.size(), 0.0);
+  dn_out_.assign(node_.size(), 0.0);
+  dt_out_.assign(node_.size(), 0.0);
+  mix_out_.assign(node_.size(), 0.0);
+  for (std::size_t i = 0; i < node_.size(); ++i)
+    damage_out_[i] = state_[i].damage;
   stats_ = {};
   stats_.bonds = static_cast<std::int64_t>(node_.size());
   return found;
@@ -147,6 +152,9 @@ double BondedInterfaces2D::add_forces(std::span<const double> x0, std::span<cons
     const double dn = rx * nx + ry * ny - gn0_[i]; // opening along the target's normal
     const double dt = rx * tx + ry * ty;           // sliding along the target
     const auto& sp = specs_[spec_[i]];
+    dn_out_[i] = dn;
+    dt_out_[i] = dt;
+    mix_out_[i] = dn > 0 ? std::abs(dt) / dn : 1e30;
     double tn = 0, tt = 0;
     if (sp.transition)
     {
@@ -200,7 +208,7 @@ std::size_t BondedInterfaces2D::memory_bytes() const
 {
   auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   return b(node_) + b(seg_a_) + b(seg_b_) + b(spec_) + b(xi_) + b(area_) + b(gn0_) + b(state_) +
-         b(bonded_) + b(bond_count_) + b(damage_out_);
+         b(bonded_) + b(bond_count_) + b(damage_out_) + b(dn_out_) + b(dt_out_) + b(mix_out_);
 }
 
 } // namespace fdem::contact

@@ -60,8 +60,14 @@ public:
   double max_omega_squared(std::span<const double> node_mass) const;
 
   const BondStats& stats() const { return stats_; }
-  /// Per bond: damage, normal and shear opening, mixity (for output).
+  /// Per bond, for output: the bonded node, its interface, and the damage,
+  /// normal and shear opening (mm) and mode mixity of the last update.
+  std::span<const std::int32_t> bond_nodes() const { return node_; }
+  std::span<const std::int32_t> bond_interface() const { return spec_; }
   std::span<const double> damage() const { return damage_out_; }
+  std::span<const double> normal_opening() const { return dn_out_; }
+  std::span<const double> shear_opening() const { return dt_out_; }
+  std::span<const double> mixity() const { return mix_out_; }
   std::size_t memory_bytes() const;
 
 private:
@@ -72,7 +78,7 @@ private:
   std::vector<CohesiveState> state_;
   std::vector<std::uint8_t> bonded_;     ///< per mesh node
   std::vector<std::int32_t> bond_count_; ///< intact bonds per mesh node
-  std::vector<double> damage_out_;
+  std::vector<double> damage_out_, dn_out_, dt_out_, mix_out_;
   BondStats stats_;
   std::vector<std::int64_t> initially_cracked_;
 };

@@ -92,7 +92,8 @@ RunSummary run(const model::Model& model, const RunOptions& options)
   solver::ExplicitSolver solver(model, options.threads);
   std::filesystem::create_directories(options.out_dir);
   // Remove the results of an earlier run so that nothing stale looks current.
-  for (const char* f : {"results.xdmf", "results.h5", "history.csv", "energy.csv", "run.json"})
+  for (const char* f : {"results.xdmf", "results_bonds.xdmf", "results.h5", "history.csv",
+                        "energy.csv", "run.json"})
     std::filesystem::remove(options.out_dir / f);
 
   SignalGuard signals;
@@ -150,6 +151,26 @@ RunSummary run(const model::Model& model, const RunOptions& options)
         xdmf.cell_tensor("stress", sig);
       if (want_e)
         xdmf.cell_tensor("strain", eps);
+    }
+    if (!solver.bonds().empty())
+    {
+      // The bond map: every bond at its node's current position.
+      const auto& b = solver.bonds();
+      const auto bn = b.bond_nodes();
+      std::vector<double> xb(2 * bn.size()), iface(bn.size()), mix(bn.size());
+      for (std::size_t i = 0; i < bn.size(); ++i)
+      {
+        for (int d = 0; d < 2; ++d)
+          xb[2 * i + d] = solver.coordinates()[2 * bn[i] + d] + u_n[2 * bn[i] + d];
+        iface[i] = b.bond_interface()[i];
+        mix[i] = std::min(b.mixity()[i], 1e6);
+      }
+      xdmf.begin_point_frame(solver.station_time(), solver.station_step(), xb);
+      xdmf.point_scalar("damage", b.damage());
+      xdmf.point_scalar("normal_opening", b.normal_opening());
+      xdmf.point_scalar("shear_opening", b.shear_opening());
+      xdmf.point_scalar("mode_mixity", mix);
+      xdmf.point_scalar("interface", iface);
     }
     xdmf.end_frame();
     ++sum.frames;

@@ -43,6 +43,7 @@ XdmfWriter::XdmfWriter(const std::filesystem::path& dir, const std::string& stem
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); // errors are reported by exceptions
   std::filesystem::remove(h5_);
   std::filesystem::remove(xdmf_);
+  std::filesystem::remove(dir / (stem + "_bonds.xdmf"));
   const auto part = part_path(h5_);
   file_ = H5Fcreate(part.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (file_ < 0)
@@ -149,6 +150,53 @@ void XdmfWriter::cell_scalar(const std::string& name, std::span<const double> s)
   frames_.back().attributes.push_back({name, "Scalar", "Cell", s.size(), 1});
 }
 
+void XdmfWriter::begin_point_frame(double t, long step, std::span<const double> x2)
+{
+  const std::size_t n = x2.size() / 2;
+  point_frames_.push_back({t, step, n, {}});
+  const std::string g = fmt::format("/bonds/{}", point_frames_.size() - 1);
+  std::vector<double> x3(3 * n, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    x3[3 * i] = x2[2 * i], x3[3 * i + 1] = x2[2 * i + 1];
+  write_dataset(g + "/geometry", x3.data(), n, 3);
+}
+
+void XdmfWriter::point_scalar(const std::string& name, std::span<const double> v)
+{
+  write_dataset(fmt::format("/bonds/{}/{}", point_frames_.size() - 1, name), v.data(), v.size(), 1);
+  point_frames_.back().scalars.push_back(name);
+}
+
+std::string XdmfWriter::points_xdmf_text() const
+{
+  const std::string h5 = h5_.filename().string();
+  std::string s = "<?xml version=\"1.0\"?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n"
+                  "    <Grid Name=\"bonds\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (std::size_t i = 0; i < point_frames_.size(); ++i)
+  {
+    const auto& f = point_frames_[i];
+    s += fmt::format("      <Grid Name=\"bonds_{}\" GridType=\"Uniform\">\n", f.step);
+    s += fmt::format("        <Time Value=\"{:.17g}\"/>\n", f.t);
+    s += fmt::format("        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\" "
+                     "NodesPerElement=\"1\"/>\n",
+                     f.points);
+    s += fmt::format("        <Geometry GeometryType=\"XYZ\">\n"
+                     "          <DataItem Dimensions=\"{} 3\" NumberType=\"Float\" "
+                     "Precision=\"8\" Format=\"HDF\">{}:/bonds/{}/geometry</DataItem>\n"
+                     "        </Geometry>\n",
+                     f.points, h5, i);
+    for (const auto& a : f.scalars)
+      s += fmt::format("        <Attribute Name=\"{}\" AttributeType=\"Scalar\" Center=\"Node\">\n"
+                       "          <DataItem Dimensions=\"{}\" NumberType=\"Float\" "
+                       "Precision=\"8\" Format=\"HDF\">{}:/bonds/{}/{}</DataItem>\n"
+                       "        </Attribute>\n",
+                       a, f.points, h5, i, a);
+    s += "      </Grid>\n";
+  }
+  s += "    </Grid>\n  </Domain>\n</Xdmf>\n";
+  return s;
+}
+
 void XdmfWriter::end_frame()
 {
   check(H5Fflush(file_, H5F_SCOPE_GLOBAL), "flush " + h5_.string());
@@ -207,6 +255,8 @@ void XdmfWriter::finalize()
   file_ = -1;
   std::filesystem::rename(part_path(h5_), h5_);
   write_file_atomic(xdmf_, xdmf_text());
+  if (!point_frames_.empty())
+    write_file_atomic(dir_ / (stem_ + "_bonds.xdmf"), points_xdmf_text());
   finalized_ = true;
 }
 

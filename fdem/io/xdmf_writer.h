@@ -45,6 +45,12 @@ public:
   /// Flush the HDF5 file (the frame is then on disk).
   void end_frame();
 
+  /// A frame of a point set (bonds), written to STEM_bonds.xdmf at
+  /// finalize(): positions (2 per point) and scalars per point, stored as
+  /// /bonds/<i>/<name>.
+  void begin_point_frame(double t, long step, std::span<const double> x2);
+  void point_scalar(const std::string& name, std::span<const double> s);
+
   /// Close the HDF5 file, rename it into place, write the XDMF atomically.
   void finalize();
   int frames() const { return static_cast<int>(frames_.size()); }
@@ -77,6 +83,15 @@ private:
   std::int64_t file_ = -1; // hid_t
   std::vector<MeshInfo> meshes_;
   std::vector<Frame> frames_;
+  struct PointFrame
+  {
+    double t = 0;
+    long step = 0;
+    std::size_t points = 0;
+    std::vector<std::string> scalars;
+  };
+  std::vector<PointFrame> point_frames_;
+  std::string points_xdmf_text() const;
   bool finalized_ = false;
 };
 
