@@ -24,16 +24,12 @@ std::vector<std::int64_t> BondedInterfaces2D::build(const mesh::Boundary& bounda
   initially_cracked_.assign(specs_.size(), 0);
   const std::int32_t ns = boundary.num_segments();
 
-  // Tributary area of each boundary node (half its segments times thickness).
-  std::vector<double> area(nn, 0.0);
   double hmax = 0;
   for (std::int32_t s = 0; s < ns; ++s)
   {
     const std::int32_t a = boundary.segments[2 * s], b = boundary.segments[2 * s + 1];
     const double len = std::hypot(x0[2 * b] - x0[2 * a], x0[2 * b + 1] - x0[2 * a + 1]);
     hmax = std::max(hmax, len);
-    area[a] += 0.5 * len * segment_thickness[s];
-    area[b] += 0.5 * len * segment_thickness[s];
   }
 
   // Segments binned on a grid of cells of size >= the longest segment plus
@@ -51,6 +47,26 @@ std::vector<std::int64_t> BondedInterfaces2D::build(const mesh::Boundary& bounda
     grid[key(static_cast<std::int64_t>(std::floor(cx / h)),
              static_cast<std::int64_t>(std::floor(cy / h)))]
         .push_back(s);
+  }
+
+  // Outward normal of every boundary node (mean of its segments' normals):
+  // a node bonds only to a segment that faces it (normals within 60 degrees
+  // of opposite), so that the corner node of a ply does not bond to the
+  // side of its neighbour that it touches at the same point.
+  std::vector<double> nrm(2 * static_cast<std::size_t>(nn), 0.0);
+  for (std::int32_t s = 0; s < ns; ++s)
+  {
+    const std::int32_t a = boundary.segments[2 * s], b = boundary.segments[2 * s + 1];
+    const double ex = x0[2 * b] - x0[2 * a], ey = x0[2 * b + 1] - x0[2 * a + 1];
+    const double l = std::hypot(ex, ey);
+    for (auto n : {a, b})
+      nrm[2 * n] += ey / l, nrm[2 * n + 1] += -ex / l;
+  }
+  for (const std::int32_t n : boundary.nodes)
+  {
+    const double l = std::hypot(nrm[2 * n], nrm[2 * n + 1]);
+    if (l > 0)
+      nrm[2 * n] /= l, nrm[2 * n + 1] /= l;
   }
 
   for (std::size_t k = 0; k < specs_.size(); ++k)
@@ -84,6 +100,8 @@ std::vector<std::int64_t> BondedInterfaces2D::build(const mesh::Boundary& bounda
             if (xi < -1e-9 || xi > 1 + 1e-9)
               continue;
             const double gn = ((px - x0[2 * a]) * ey - (py - x0[2 * a + 1]) * ex) / l;
+            if ((ey * nrm[2 * n] - ex * nrm[2 * n + 1]) / l > -0.5)
+              continue; // the segment does not face the node
             // Facing boundaries: within the tolerance, on either side
             // (meshes of neighbouring plies may overlap slightly).
             const double d = std::abs(gn);
@@ -98,7 +116,7 @@ std::vector<std::int64_t> BondedInterfaces2D::build(const mesh::Boundary& bounda
       seg_b_.push_back(boundary.segments[2 * best_seg + 1]);
       spec_.push_back(static_cast<std::int32_t>(k));
       xi_.push_back(best_xi);
-      area_.push_back(0.5 * area[n]);
+      area_.push_back(0.0); // set below from the facing segments
       gn0_.push_back(best_gn);
       CohesiveState st;
       if (std::binary_search(sp.cracked_nodes.begin(), sp.cracked_nodes.end(), n))
@@ -108,6 +126,34 @@ std::vector<std::int64_t> BondedInterfaces2D::build(const mesh::Boundary& bounda
       }
       state_.push_back(st);
       ++found[k];
+    }
+  }
+  // A bond's area: half the tributary length along the boundary segments
+  // that face the interface (both ends bonded across the same interface),
+  // times the thickness, halved for the two passes. Segments that only touch
+  // the interface at a corner (the sides of a ply) do not count.
+  {
+    std::vector<std::int32_t> bidx(nn, -1);
+    for (std::size_t i = 0; i < boundary.nodes.size(); ++i)
+      bidx[boundary.nodes[i]] = static_cast<std::int32_t>(i);
+    std::vector<std::int32_t> bond_spec(nn, -1);
+    for (std::size_t i = 0; i < node_.size(); ++i)
+      bond_spec[node_[i]] = spec_[i];
+    for (std::size_t i = 0; i < node_.size(); ++i)
+    {
+      const std::int32_t n = node_[i], j = bidx[n];
+      double a = 0;
+      for (std::int32_t q = boundary.node_offsets[j]; q < boundary.node_offsets[j + 1]; ++q)
+      {
+        const std::int32_t sg = boundary.node_segments[q];
+        const std::int32_t e0 = boundary.segments[2 * sg], e1 = boundary.segments[2 * sg + 1];
+        const std::int32_t other = e0 == n ? e1 : e0;
+        if (bond_spec[other] != spec_[i])
+          continue;
+        a += 0.5 * std::hypot(x0[2 * e1] - x0[2 * e0], x0[2 * e1 + 1] - x0[2 * e0 + 1]) *
+             segment_thickness[sg];
+      }
+      area_[i] = 0.5 * a;
     }
   }
   for (std::size_t i = 0; i < node_.size(); ++i)

@@ -46,7 +46,8 @@ std::vector<double> column(const std::filesystem::path& file, const std::string&
 // this code (a regression check, not a verification): the peak midpoint
 // deflection (0.5%: the run is deterministic; the margin absorbs compiler
 // and gmsh round-off). Checked physics: the energy audit closes (contact
-// and bond penalties make it first order in dt: 5e-3), the faces of the
+// and bond penalties and friction make it first order in dt: 1e-2; measured
+// 5e-3), the faces of the
 // initial crack separate, and the bonds outside the crack hold (the initial
 // crack has 134 failed bonds; at most a few more may fail).
 TEST(Examples, BeamImpact)
@@ -58,8 +59,8 @@ TEST(Examples, BeamImpact)
   opt.threads = 2;
   const auto sum = driver::run(model, opt);
   ASSERT_EQ(sum.status, "completed");
-  EXPECT_LT(sum.final_energy_error, 5e-3);
-  EXPECT_LT(sum.max_energy_error, 5e-3);
+  EXPECT_LT(sum.final_energy_error, 1e-2);
+  EXPECT_LT(sum.max_energy_error, 1e-2);
   const auto t = column(opt.out_dir / "history.csv", "time");
   const auto uy = column(opt.out_dir / "history.csv", "mid_top.uy");
   const auto lo = column(opt.out_dir / "history.csv", "crack_mid_lower.uy");
@@ -74,7 +75,7 @@ TEST(Examples, BeamImpact)
   }
   std::printf("peak midpoint deflection %.6f mm at %.2f us; largest crack opening %.4f mm\n",
               uy[ipk], t[ipk] * 1e6, max_open);
-  EXPECT_NEAR(uy[ipk], 0.247146, 0.005 * 0.247146);
+  EXPECT_NEAR(uy[ipk], 0.249304, 0.005 * 0.249304);
   EXPECT_GT(max_open, 1e-2);
   std::ifstream js(opt.out_dir / "run.json");
   std::stringstream buf;

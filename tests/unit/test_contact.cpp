@@ -351,3 +351,42 @@ TEST(Contact, SlidingBlockDeceleratesAtMuG)
   EXPECT_GT(s.energies().dissipated, 0);
   EXPECT_LT(s.energies().error(), 0.01);
 }
+
+// Two blocks bonded along a non-matching interface (8 and 7 elements along
+// 2 mm, thickness 1) pulled apart in mode I until the interface fails:
+// the dissipated energy is GIc times the interface area within 1% (the
+// kinetic energy the released blocks keep is not dissipation; the audit
+// must close), and every bond has failed.
+TEST(BondedInterface, ModeISeparationDissipatesGIcTimesArea)
+{
+  const auto mat = test::isotropic(70000, 0.3, 2.7e-9);
+  auto m = two_bodies(mesh::make_rectangle(2, 1, 8, 4), mesh::make_rectangle(2, 1, 7, 4), 0.0, 1.0,
+                      mat, {1.0, 0.0, 0.0});
+  m.contacts.clear();
+  contact::InterfaceSpec sp;
+  sp.body_a = 0;
+  sp.body_b = 1;
+  sp.tolerance = 1e-6;
+  sp.law = {1e5, 80.0, 100.0, 0.969, 1.719, 2.284, contact::MixedMode::benzeggagh_kenane};
+  m.interfaces.push_back(sp);
+  for (auto n : m.mesh.find_group("bottom")->nodes)
+    for (int d = 0; d < 2; ++d)
+      m.constraints.push_back({2 * n + d, model::ConstraintKind::fixed, 0.0, 0, "bottom"});
+  for (auto n : m.mesh.find_group("top_b")->nodes)
+    m.constraints.push_back({2 * n + 1, model::ConstraintKind::velocity, 200.0, 0, "top"});
+  solver::ExplicitSolver s(m);
+  const double area = 2.0 * 1.0;
+  while (s.station_time() < 1e-3 && s.bonds().stats().failed < s.bonds().stats().bonds)
+    s.step();
+  for (int i = 0; i < 200; ++i)
+    s.step();
+  const auto& st = s.bonds().stats();
+  std::printf("bonds %ld failed %ld; dissipated %.6f N mm, GIc * area %.6f (ratio %.5f); energy "
+              "error %.2e at t = %.3e s\n",
+              static_cast<long>(st.bonds), static_cast<long>(st.failed), s.energies().dissipated,
+              0.969 * area, s.energies().dissipated / (0.969 * area), s.energies().error(),
+              s.station_time());
+  EXPECT_EQ(st.failed, st.bonds);
+  EXPECT_NEAR(s.energies().dissipated / (0.969 * area), 1.0, 0.01);
+  EXPECT_LT(s.energies().error(), 0.01);
+}
