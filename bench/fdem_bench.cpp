@@ -8,9 +8,11 @@
 /// After the benchmarks the console reporter prints these ratios from the
 /// medians (or single runs) of this invocation. See docs/performance.md.
 
+#include "contact/penalty_contact.h"
 #include "element/block_schedule.h"
 #include "element/tri3_plane_stress.h"
 #include "material/elastic_material.h"
+#include "mesh/bodies.h"
 #include "mesh/mesh.h"
 #include "model/model.h"
 #include "solver/explicit_solver.h"
@@ -1280,6 +1282,80 @@ private:
 };
 
 } // namespace
+
+// ---------------------------------------------------------------------------
+// Contact detection and narrow phase (discrete bodies)
+
+/// A checkerboard of unit squares (2 triangles each) with small gaps, the
+/// squares alternating between body 0 and body 1, contact between the two:
+/// 4 boundary nodes per square. Arg: boundary nodes (10k, 100k, 1M).
+/// "rebuild": the broad phase and the narrow phase every step (the worst
+/// case, nodes moved beyond the skin); otherwise the narrow phase alone on
+/// a valid Verlet list. Counter: boundary nodes per second.
+void BM_contact(benchmark::State& state)
+{
+  const std::int64_t nodes = state.range(0);
+  const bool rebuild = state.range(1) != 0;
+  const auto squares = static_cast<std::int32_t>(nodes / 4);
+  const auto side = static_cast<std::int32_t>(std::ceil(std::sqrt(static_cast<double>(squares))));
+  const double pitch = 1.05; // gap 0.05 between squares
+  std::vector<double> x;
+  std::vector<std::int32_t> cells, body;
+  for (std::int32_t k = 0; k < squares; ++k)
+  {
+    const double x0 = (k % side) * pitch, y0 = (k / side) * pitch;
+    const auto n0 = static_cast<std::int32_t>(x.size() / 2);
+    x.insert(x.end(), {x0, y0, x0 + 1, y0, x0 + 1, y0 + 1, x0, y0 + 1});
+    cells.insert(cells.end(), {n0, n0 + 1, n0 + 2, n0, n0 + 2, n0 + 3});
+    const std::int32_t b = ((k % side) + (k / side)) % 2;
+    body.insert(body.end(), {b, b});
+  }
+  const auto nn = static_cast<std::int32_t>(x.size() / 2);
+  std::vector<std::int32_t> node_body(nn);
+  for (std::size_t c = 0; c < body.size(); ++c)
+    for (int j = 0; j < 3; ++j)
+      node_body[cells[3 * c + j]] = body[c];
+  const auto boundary = mesh::extract_boundary(cells, nn);
+  std::vector<double> thickness(boundary.segment_cell.size(), 1.0);
+  contact::PenaltyContact2D contact;
+  contact.build(boundary, node_body, thickness, x, 2, {{1e5, 1e5, 0.3}}, {-1, 0, 0, -1});
+  std::vector<double> u(x.size(), 0.0), f(x.size(), 0.0), shift(x.size(), 0.0);
+  // Press the squares of body 1 slightly into their neighbours so that the
+  // narrow phase has active pairs (0.06 > the 0.05 gap, along x).
+  for (std::int32_t n = 0; n < nn; ++n)
+    if (node_body[n] == 1)
+      u[2 * n] = 0.06 * ((n / 4) % 2 == 0 ? 1 : -1);
+  double diss = 0;
+  contact.add_forces(x, u, f, diss);
+  std::int64_t toggle = 0;
+  for (auto _ : state)
+  {
+    if (rebuild)
+    {
+      // Move everything by more than half the skin and back: a rebuild each step.
+      const double d = (++toggle % 2) ? 0.3 : 0.0;
+      for (std::int32_t n = 0; n < nn; ++n)
+        u[2 * n + 1] = d;
+    }
+    contact.add_forces(x, u, f, diss);
+    benchmark::DoNotOptimize(f.data());
+  }
+  state.counters["boundary_nodes/s"] = benchmark::Counter(
+      static_cast<double>(boundary.nodes.size()) * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["pairs"] = static_cast<double>(contact.stats().candidates);
+  state.counters["active"] = static_cast<double>(contact.stats().active);
+  state.counters["B/node"] =
+      static_cast<double>(contact.memory_bytes()) / static_cast<double>(boundary.nodes.size());
+}
+BENCHMARK(BM_contact)
+    ->ArgNames({"boundary_nodes", "rebuild"})
+    ->Args({10000, 0})
+    ->Args({100000, 0})
+    ->Args({1000000, 0})
+    ->Args({10000, 1})
+    ->Args({100000, 1})
+    ->Args({1000000, 1})
+    ->Unit(benchmark::kMillisecond);
 
 int main(int argc, char** argv)
 {
