@@ -1341,7 +1341,8 @@ void BM_contact(benchmark::State& state)
     benchmark::DoNotOptimize(f.data());
   }
   state.counters["boundary_nodes/s"] = benchmark::Counter(
-      static_cast<double>(boundary.nodes.size()) * state.iterations(), benchmark::Counter::kIsRate);
+      static_cast<double>(boundary.nodes.size()) * static_cast<double>(state.iterations()),
+      benchmark::Counter::kIsRate);
   state.counters["pairs"] = static_cast<double>(contact.stats().candidates);
   state.counters["active"] = static_cast<double>(contact.stats().active);
   state.counters["B/node"] =
