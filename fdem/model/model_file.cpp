@@ -76,6 +76,19 @@ const mesh::PhysicalGroup& group_ref(const TableReader& t, const Model& model,
   return *g;
 }
 
+/// The index of a body by name, or an error under `key` listing the bodies.
+std::int32_t body_ref(const TableReader& t, std::string_view key, const Model& model,
+                      const std::string& name)
+{
+  for (std::size_t i = 0; i < model.bodies.size(); ++i)
+    if (model.bodies[i] == name)
+      return static_cast<std::int32_t>(i);
+  std::string known;
+  for (const auto& b : model.bodies)
+    known += (known.empty() ? "" : ", ") + b;
+  t.fail(key, fmt::format("no body named '{}' (bodies: {})", name, known));
+}
+
 std::int32_t nearest_node(const mesh::Mesh& m, double x, double y, double& dist)
 {
   std::int32_t best = -1;
@@ -452,13 +465,7 @@ Model read_model(const std::filesystem::path& path)
     {
       // The nearest node of one body (nodes of different bodies can coincide,
       // as on the two faces of a crack).
-      const std::string bname = p.string("body");
-      std::int32_t bid = -1;
-      for (std::size_t i = 0; i < model.bodies.size(); ++i)
-        if (model.bodies[i] == bname)
-          bid = static_cast<std::int32_t>(i);
-      if (bid < 0)
-        p.fail("body", "no body of that name");
+      const std::int32_t bid = body_ref(p, "body", model, p.string("body"));
       std::vector<std::uint8_t> in_body(model.mesh.num_nodes(), 0);
       for (std::int32_t c = 0; c < model.mesh.num_cells(); ++c)
         if (model.body_of_cell[c] == bid)
@@ -490,23 +497,8 @@ Model read_model(const std::filesystem::path& path)
     if (names.size() != 2)
       c.fail("bodies", "must name two bodies (the same twice for self-contact)");
     model::ContactPair pair;
-    std::int32_t ids[2];
-    for (int k = 0; k < 2; ++k)
-    {
-      ids[k] = -1;
-      for (std::size_t i = 0; i < model.bodies.size(); ++i)
-        if (model.bodies[i] == names[k])
-          ids[k] = static_cast<std::int32_t>(i);
-      if (ids[k] < 0)
-      {
-        std::string known;
-        for (const auto& b : model.bodies)
-          known += (known.empty() ? "" : ", ") + b;
-        c.fail("bodies", fmt::format("no body named '{}' (bodies: {})", names[k], known));
-      }
-    }
-    pair.body_a = ids[0];
-    pair.body_b = ids[1];
+    pair.body_a = body_ref(c, "bodies", model, names[0]);
+    pair.body_b = body_ref(c, "bodies", model, names[1]);
     pair.law.normal_penalty = c.positive("normal_penalty");
     pair.law.tangential_penalty = c.has("tangential_penalty")
                                       ? c.number("tangential_penalty")
@@ -534,22 +526,8 @@ Model read_model(const std::filesystem::path& path)
       const auto names = t.strings("bodies");
       if (names.size() != 2 || names[0] == names[1])
         t.fail("bodies", "must name two different bodies");
-      std::int32_t ids[2] = {-1, -1};
-      for (int j = 0; j < 2; ++j)
-      {
-        for (std::size_t i = 0; i < model.bodies.size(); ++i)
-          if (model.bodies[i] == names[j])
-            ids[j] = static_cast<std::int32_t>(i);
-        if (ids[j] < 0)
-        {
-          std::string known;
-          for (const auto& b : model.bodies)
-            known += (known.empty() ? "" : ", ") + b;
-          t.fail("bodies", fmt::format("no body named '{}' (bodies: {})", names[j], known));
-        }
-      }
-      sp.body_a = ids[0];
-      sp.body_b = ids[1];
+      sp.body_a = body_ref(t, "bodies", model, names[0]);
+      sp.body_b = body_ref(t, "bodies", model, names[1]);
       sp.name = fmt::format("{}-{}", names[0], names[1]);
       sp.tolerance = t.positive("tolerance");
       sp.transition = t.boolean("transition", false);
