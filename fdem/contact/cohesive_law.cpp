@@ -60,7 +60,14 @@ CohesiveResponse cohesive_update(const CohesiveLaw& law, CohesiveState& state, d
   const double dn_open = std::max(dn, 0.0);
   const double dm = std::hypot(dn_open, dt);
   r.mixity = dn_open > 0 ? std::abs(dt) / dn_open : 1e30;
-  if (state.damage < 1)
+  // The onset opening of any mixity lies between N/K and T/K: while the
+  // largest opening is below both, an undamaged bond only records it.
+  const bool may_damage =
+      state.damage > 0 ||
+      std::max(state.max_opening, dm) > std::min(law.normal_strength, law.shear_strength) / K;
+  if (!may_damage)
+    state.max_opening = std::max(state.max_opening, dm);
+  else if (state.damage < 1)
   {
     const auto m = mixed_mode_openings(law, r.mixity);
     const double d_prev = state.max_opening;

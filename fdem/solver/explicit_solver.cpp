@@ -63,13 +63,8 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
         throw InputError(fmt::format("{}: interfaces[{}].initial_crack lies on none of the "
                                      "interface's bonds",
                                      model.file, k));
-    std::vector<double> m1(x_.size() / 2);
-    for (std::size_t n = 0; n < m1.size(); ++n)
-      m1[n] = mass_[2 * n];
-    bond_omega2_ = bonds_.max_omega_squared(m1);
-    const double we = 2.0 / stable_.dt;
-    stable_.dt = 2.0 / std::sqrt(we * we + bond_omega2_);
-    stable_.length = stable_.dt * stable_.wave_speed;
+    bond_omega2_ = bonds_.max_omega_squared(node_masses());
+    update_stable_step();
     contact_.set_excluded_nodes(bonds_.bonded_nodes());
   }
   if (dt_user_ > 0 && model.time.check_stability && dt_user_ > stable_.dt)
@@ -116,8 +111,6 @@ void ExplicitSolver::rebuild_mesh_data()
   }
   for (const auto& c : model_.constraints)
     minv_[c.dof] = 0.0;
-  stable_ = elements_.stable_time_step(x_);
-
   // Contact: the boundary of the current mesh, the laws of the body pairs.
   if (!model_.contacts.empty())
   {
@@ -135,14 +128,34 @@ void ExplicitSolver::rebuild_mesh_data()
     for (std::size_t s = 0; s < seg_t.size(); ++s)
       seg_t[s] = model_.sections[section_[boundary.segment_cell[s]]].thickness;
     contact_.build(boundary, node_body_, seg_t, x_, nb, std::move(laws), std::move(pair_law));
-    // Contact springs stiffen the nodes: omega^2 = omega_e^2 + omega_c^2.
-    std::vector<double> m1(m.begin(), m.end());
-    const double wc2 = contact_.max_omega_squared(m1) + bond_omega2_;
-    const double we = 2.0 / stable_.dt;
-    stable_.dt = 2.0 / std::sqrt(we * we + wc2);
-    stable_.length = stable_.dt * stable_.wave_speed;
   }
+  update_stable_step();
   ++mesh_version_;
+}
+
+std::vector<double> ExplicitSolver::node_masses() const
+{
+  std::vector<double> m(mass_.size() / 2);
+  for (std::size_t n = 0; n < m.size(); ++n)
+    m[n] = mass_[2 * n];
+  return m;
+}
+
+void ExplicitSolver::update_stable_step()
+{
+  stable_ = elements_.stable_time_step(x_);
+  // Contact and bond springs stiffen the nodes: omega^2 = omega_e^2 + omega_c^2,
+  // contact first, then the bonds.
+  auto stiffen = [this](double w2)
+  {
+    const double we = 2.0 / stable_.dt;
+    stable_.dt = 2.0 / std::sqrt(we * we + w2);
+    stable_.length = stable_.dt * stable_.wave_speed;
+  };
+  if (!contact_.empty())
+    stiffen(contact_.max_omega_squared(node_masses()));
+  if (bond_omega2_ > 0)
+    stiffen(bond_omega2_);
 }
 
 void ExplicitSolver::choose_dt()
@@ -193,11 +206,13 @@ void ExplicitSolver::step(double t_stop)
       // Loads and prescribed motions: sparse, serial. Work by the trapezoidal
       // rule in u: W += 1/2 (u_n - u_{n-1}) (F_{n-1} + F_n).
       double work = 0;
+      // Penalty energy stored in contacts and bonds; their losses are dissipated.
+      double stored = 0;
       if (!contact_.empty())
-        energy_.contact = contact_.add_forces(x_, u_, f_, contact_dissipation);
+        stored += contact_.add_forces(x_, u_, f_, contact_dissipation);
       if (!bonds_.empty())
-        energy_.contact = (contact_.empty() ? 0.0 : energy_.contact) +
-                          bonds_.add_forces(x_, u_, f_, contact_dissipation);
+        stored += bonds_.add_forces(x_, u_, f_, contact_dissipation);
+      energy_.contact = stored;
       for (std::size_t i = 0; i < model.loads.size(); ++i)
       {
         const auto& l = model.loads[i];

@@ -91,6 +91,9 @@ public:
 
 private:
   void rebuild_mesh_data();
+  /// The element bound combined with the contact and bond springs.
+  void update_stable_step();
+  std::vector<double> node_masses() const;
   void choose_dt();
 
   const model::Model& model_;
