@@ -1358,6 +1358,141 @@ BENCHMARK(BM_contact)
     ->Args({1000000, 1})
     ->Unit(benchmark::kMillisecond);
 
+// ---------------------------------------------------------------------------
+// The whole step of a layered model with bonded plies
+
+/// Eight [0/90] plies (1 mm, 4 cells through each), each its own discrete
+/// body, non-matching meshes (cells 0.25 and 0.3 mm long alternately),
+/// 99,744 triangles on 425 mm; seven bonded interfaces found at t = 0
+/// (about 22k bonds, AS4/PEEK-like law, all intact) and, with "contact",
+/// frictional contact between neighbouring plies. Cantilever with an
+/// initial bending velocity, as BM_elastic_step.
+std::unique_ptr<model::Model> make_layered_model(bool contact)
+{
+  constexpr int plies = 8, layers = 4;
+  const double length = 425.0, ply = 1.0;
+  auto m = std::make_unique<model::Model>();
+  m->file = "fdem-bench";
+  m->title = "layered cantilever";
+  const auto mat = t300();
+  m->bodies.clear();
+  for (int p = 0; p < plies; ++p)
+  {
+    const int nx = p % 2 == 0 ? 1700 : 1417;
+    auto ply_mesh = mesh::make_rectangle(length, ply, nx, layers);
+    const auto n0 = m->mesh.num_nodes();
+    const auto c0 = m->mesh.num_cells();
+    for (std::int32_t n = 0; n < ply_mesh.num_nodes(); ++n)
+    {
+      m->mesh.x.push_back(ply_mesh.x[2 * n]);
+      m->mesh.x.push_back(ply_mesh.x[2 * n + 1] + p * ply);
+    }
+    for (auto c : ply_mesh.cells)
+      m->mesh.cells.push_back(c + n0);
+    for (auto g : ply_mesh.groups)
+    {
+      g.name += "_" + std::to_string(p);
+      for (auto& n : g.nodes)
+        n += n0;
+      for (auto& n : g.facets)
+        n += n0;
+      for (auto& c : g.cells)
+        c += c0;
+      m->mesh.groups.push_back(std::move(g));
+    }
+    m->bodies.push_back("ply" + std::to_string(p));
+    m->body_of_cell.insert(m->body_of_cell.end(), static_cast<std::size_t>(ply_mesh.num_cells()),
+                           p);
+    m->section_of_cell.insert(m->section_of_cell.end(),
+                              static_cast<std::size_t>(ply_mesh.num_cells()), p % 2);
+  }
+  // Reordering permutes cells: carry body and section through the cell groups.
+  mesh::reorder_for_locality(m->mesh);
+  for (int p = 0; p < plies; ++p)
+    for (auto c : m->mesh.find_group("domain_" + std::to_string(p))->cells)
+    {
+      m->body_of_cell[static_cast<std::size_t>(c)] = p;
+      m->section_of_cell[static_cast<std::size_t>(c)] = p % 2;
+    }
+  for (const double angle : {0.0, 90.0})
+  {
+    element::Section sec;
+    sec.name = angle == 0 ? "0" : "90";
+    sec.Q = material::rotate(material::plane_stress_stiffness(mat), angle);
+    sec.rho = mat.rho;
+    sec.thickness = 1.0;
+    m->sections.push_back(sec);
+  }
+  m->functions = {model::TimeFunction{}};
+  for (int p = 0; p + 1 < plies; ++p)
+  {
+    contact::InterfaceSpec sp;
+    sp.body_a = p;
+    sp.body_b = p + 1;
+    sp.tolerance = 1e-6;
+    sp.law = {1e5, 80.0, 100.0, 0.969, 1.719, 2.284, contact::MixedMode::benzeggagh_kenane};
+    sp.name = "interface" + std::to_string(p);
+    m->interfaces.push_back(sp);
+    if (contact)
+      m->contacts.push_back({p, p + 1, {1e5, 1e5, 0.3}});
+  }
+  for (int p = 0; p < plies; ++p)
+    for (const std::int32_t n : m->mesh.find_group("left_" + std::to_string(p))->nodes)
+      for (int d = 0; d < 2; ++d)
+      {
+        model::DofConstraint c;
+        c.dof = 2 * n + d;
+        c.kind = model::ConstraintKind::fixed;
+        c.origin = "boundary[0] (left)";
+        m->constraints.push_back(c);
+      }
+  const std::int32_t nn = m->mesh.num_nodes();
+  const double height = plies * ply;
+  m->initial_velocity.resize(2 * static_cast<std::size_t>(nn));
+  for (std::int32_t n = 0; n < nn; ++n)
+  {
+    const double xr = m->mesh.x[2 * n] / length, yr = m->mesh.x[2 * n + 1] / height;
+    m->initial_velocity[2 * n] = 10.0 * (yr - 0.5) * std::cos(0.5 * std::numbers::pi * xr);
+    m->initial_velocity[2 * n + 1] = -100.0 * std::sin(0.5 * std::numbers::pi * xr);
+  }
+  m->time.end = 1.0;
+  return m;
+}
+
+/// Args: finite kinematics (0/1), contact (0/1), OpenMP threads. Counter
+/// "updates/s": (elements + bonds) per second, as the issue counts them.
+void BM_bonded_step(benchmark::State& state)
+{
+  const bool finite = state.range(0) != 0, contact = state.range(1) != 0;
+  const auto threads = static_cast<int>(state.range(2));
+  const auto model = make_layered_model(contact);
+  model->finite_strain = finite;
+  solver::ExplicitSolver s(*model, threads);
+  for (int i = 0; i < warmup_steps; ++i)
+    s.step();
+  const auto bonds = s.bonds().stats().bonds;
+  const std::int64_t ne = s.elements().size();
+  timed_steps(state, ne + bonds, [&s] { s.step(); });
+  const double err = s.energies().error();
+  if (!std::isfinite(err) || err > 0.05 || s.bonds().stats().failed > 0)
+  {
+    const std::string msg = "energy audit error " + std::to_string(err) + ", failed bonds " +
+                            std::to_string(s.bonds().stats().failed);
+    state.SkipWithError(msg.c_str());
+  }
+  state.counters["elements"] = static_cast<double>(ne);
+  state.counters["bonds"] = static_cast<double>(bonds);
+  state.counters["B/elem"] = static_cast<double>(s.memory_bytes()) / static_cast<double>(ne);
+}
+BENCHMARK(BM_bonded_step)
+    ->ArgNames({"finite", "contact", "omp"})
+    ->Args({0, 0, 1})
+    ->Args({1, 0, 1})
+    ->Args({1, 1, 1})
+    ->Args({1, 1, 2})
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);
+
 int main(int argc, char** argv)
 {
   // A fixed mmap threshold: large arrays are mapped and unmapped on their

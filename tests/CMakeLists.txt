@@ -1,22 +1,25 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# fdem_add_gtest(NAME src... LABELS l... [WORKING_DIRECTORY dir])
-# One GoogleTest program; its tests are registered individually with ctest.
-# Tests labelled "long" are left out of the default suite (ctest -LE long).
+# fdem_add_gtest(NAME SOURCES src... LABELS l... [TIMEOUT s] [DEFINITIONS d...]
+#                [PROPERTIES p v ...])
+# One GoogleTest program; its tests are registered individually with ctest
+# (PROPERTIES are added to each). Tests labelled "long" are left out of the
+# default suite (ctest -LE long).
 function(fdem_add_gtest name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LABELS;DEFINITIONS;PROPERTIES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE fdem::fdem GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_compile_definitions(${name} PRIVATE
     FDEM_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
     FDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    FDEM_BINARY="$<TARGET_FILE:fdem_cli>")
+    FDEM_BINARY="$<TARGET_FILE:fdem_cli>" ${ARG_DEFINITIONS})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 600)
   endif()
   gtest_discover_tests(${name}
-    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
+    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT} ${ARG_PROPERTIES}
     DISCOVERY_TIMEOUT 60)
 endfunction()
 

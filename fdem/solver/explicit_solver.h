@@ -56,6 +56,10 @@ public:
   std::span<const double> velocity() const { return v_; }
   std::span<const double> acceleration() const { return a_; }
   std::span<const double> nodal_mass() const { return mass_; }
+  /// Per model constraint: the force the support applies to its dof at the
+  /// station t_n (m a_n + f_int - f_ext), N. Sum them over a group for the
+  /// reaction of a support or the load of a prescribed motion.
+  std::span<const double> reactions() const { return react_prev_; }
   /// The time station t_n that the last step() completed: its energies,
   /// accelerations a_n, and (reconstructed) u_n and v_n of eq (10).
   double station_time() const { return station_time_; }

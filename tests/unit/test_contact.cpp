@@ -10,43 +10,10 @@
 #include "model_builder.h"
 
 using namespace fdem;
+using test::two_bodies;
 
 namespace
 {
-/// Two rectangles as two discrete bodies of one model; b is shifted by
-/// (dx, dy). Groups of b are renamed "<name>_b".
-model::Model two_bodies(mesh::Mesh a, mesh::Mesh b, double dx, double dy,
-                        const material::ElasticMaterial& mat, contact::ContactLaw law)
-{
-  const auto na = a.num_nodes();
-  const auto ca = a.num_cells();
-  for (std::int32_t n = 0; n < b.num_nodes(); ++n)
-  {
-    a.x.push_back(b.x[2 * n] + dx);
-    a.x.push_back(b.x[2 * n + 1] + dy);
-  }
-  for (auto c : b.cells)
-    a.cells.push_back(c + na);
-  for (auto g : b.groups)
-  {
-    g.name += "_b";
-    for (auto& n : g.nodes)
-      n += na;
-    for (auto& n : g.facets)
-      n += na;
-    for (auto& c : g.cells)
-      c += ca;
-    a.groups.push_back(std::move(g));
-  }
-  auto m = test::model_on(std::move(a), mat);
-  m.bodies = {"a", "b"};
-  m.body_of_cell.assign(m.mesh.num_cells(), 0);
-  for (auto c : m.mesh.find_group("domain_b")->cells)
-    m.body_of_cell[c] = 1;
-  m.contacts.push_back({0, 1, law});
-  return m;
-}
-
 std::array<double, 3> momenta(const solver::ExplicitSolver& s)
 {
   // Linear momentum sum m v_{n+1/2} and angular momentum sum m x_{n+1} x v_{n+1/2}:
@@ -294,6 +261,75 @@ TEST(BondedInterface, NonMatchingTransitionCarriesUniformStress)
   std::printf("bonds %ld; sigma_xx expected %.4f MPa, worst element deviation %.3e\n",
               static_cast<long>(s.bonds().stats().bonds), expected, worst);
   EXPECT_LT(worst, 0.01);
+}
+
+// A wave crosses the same kind of transition interface (h = 0.25 to 0.2,
+// K = 100 E / h) with less than 2% of its energy reflected. A smooth pulse
+// (sin^2 velocity, 20 coarse elements long, nu = 0 so the bar is exactly
+// one-dimensional) enters at the left end, which is held after the pulse;
+// once the pulse has passed into the right part, the energy (kinetic +
+// strain) left in the left part is the reflected energy.
+TEST(BondedInterface, WavePassesTransitionWithSmallReflection)
+{
+  const double E = 2e5, rho = 8e-9, L1 = 10, L2 = 30;
+  const auto mat = test::isotropic(E, 0.0, rho);
+  auto m = two_bodies(mesh::make_rectangle(L1, 1, 40, 4), mesh::make_rectangle(L2, 1, 150, 5), L1,
+                      0.0, mat, {1.0, 0.0, 0.0});
+  m.contacts.clear();
+  contact::InterfaceSpec sp;
+  sp.body_a = 0;
+  sp.body_b = 1;
+  sp.transition = true;
+  sp.tolerance = 1e-6;
+  sp.law.penalty = 100 * E / 0.2;
+  sp.law.normal_strength = sp.law.shear_strength = sp.law.GIc = sp.law.GIIc = 1e300;
+  m.interfaces.push_back(sp);
+  m.finite_strain = false;
+  const double c = std::sqrt(E / rho), T = 5.0 / c; // pulse length 5 mm
+  std::vector<double> t, f;
+  for (int i = 0; i <= 64; ++i)
+  {
+    t.push_back(T * i / 64);
+    f.push_back(std::pow(std::sin(M_PI * i / 64), 2));
+  }
+  m.functions.emplace_back("pulse", t, f);
+  for (auto n : m.mesh.find_group("left")->nodes)
+    m.constraints.push_back({2 * n, model::ConstraintKind::velocity, 1000.0, 1, "left"});
+  solver::ExplicitSolver s(m);
+  // The pulse's tail passes the interface at (L1 + 5) / c; its head reaches
+  // the right end at (L1 + L2) / c.
+  const double t_end = (L1 + 12) / c;
+  while (s.station_time() < t_end)
+    s.step(t_end);
+  std::vector<double> u(s.displacement().size()), v(u.size());
+  s.displacement_at_station(u);
+  s.velocity_at_station(v);
+  const auto& el = s.elements();
+  std::vector<double> eps(3 * el.size()), sig(3 * el.size());
+  el.strain_stress(u, eps, sig);
+  const auto x = s.coordinates();
+  const auto conn = el.connectivity();
+  double left = 0, right = 0;
+  for (std::int32_t e = 0; e < el.size(); ++e)
+  {
+    const double xc = (x[2 * conn[3 * e]] + x[2 * conn[3 * e + 1]] + x[2 * conn[3 * e + 2]]) / 3;
+    const double w = 0.5 * el.volume(e) *
+                     (sig[3 * e] * eps[3 * e] + sig[3 * e + 1] * eps[3 * e + 1] +
+                      2 * sig[3 * e + 2] * eps[3 * e + 2]);
+    (xc < L1 ? left : right) += w;
+  }
+  for (std::int32_t n = 0; n < s.num_nodes(); ++n)
+  {
+    const double k =
+        0.5 * s.nodal_mass()[2 * n] * (v[2 * n] * v[2 * n] + v[2 * n + 1] * v[2 * n + 1]);
+    (x[2 * n] < L1 - 1e-9 || (x[2 * n] < L1 + 1e-9 && s.node_body()[n] == 0) ? left : right) += k;
+  }
+  const double W = s.energies().external_work;
+  std::printf("pulse energy %.6e N mm; left part %.3e (%.3f%%), right part %.6e, bonds %.2e; "
+              "energy error %.2e\n",
+              W, left, 100 * left / W, right, s.energies().contact, s.energies().error());
+  EXPECT_LT(left / W, 0.02);
+  EXPECT_NEAR((left + right + s.energies().contact) / W, 1.0, 1e-3);
 }
 
 // A block sliding on a fixed base under "gravity" (nodal forces m_i g) with

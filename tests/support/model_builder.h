@@ -5,7 +5,9 @@
 #include "mesh/mesh.h"
 #include "model/model.h"
 
+#include <algorithm>
 #include <cstdint>
+#include <utility>
 
 namespace fdem::test
 {
@@ -85,6 +87,40 @@ inline void fix_group(model::Model& m, const char* group, int component)
 {
   for (auto n : m.mesh.find_group(group)->nodes)
     m.constraints.push_back({2 * n + component, model::ConstraintKind::fixed, 0.0, 0, group});
+}
+
+/// Two rectangles as two discrete bodies of one model; b is shifted by
+/// (dx, dy). Groups of b are renamed "<name>_b".
+inline model::Model two_bodies(mesh::Mesh a, mesh::Mesh b, double dx, double dy,
+                               const material::ElasticMaterial& mat, contact::ContactLaw law)
+{
+  const auto na = a.num_nodes();
+  const auto ca = a.num_cells();
+  for (std::int32_t n = 0; n < b.num_nodes(); ++n)
+  {
+    a.x.push_back(b.x[2 * n] + dx);
+    a.x.push_back(b.x[2 * n + 1] + dy);
+  }
+  for (auto c : b.cells)
+    a.cells.push_back(c + na);
+  for (auto g : b.groups)
+  {
+    g.name += "_b";
+    for (auto& n : g.nodes)
+      n += na;
+    for (auto& n : g.facets)
+      n += na;
+    for (auto& c : g.cells)
+      c += ca;
+    a.groups.push_back(std::move(g));
+  }
+  auto m = test::model_on(std::move(a), mat);
+  m.bodies = {"a", "b"};
+  m.body_of_cell.assign(m.mesh.num_cells(), 0);
+  for (auto c : m.mesh.find_group("domain_b")->cells)
+    m.body_of_cell[c] = 1;
+  m.contacts.push_back({0, 1, law});
+  return m;
 }
 
 } // namespace fdem::test
