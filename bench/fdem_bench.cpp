@@ -1301,7 +1301,20 @@ void BM_contact(benchmark::State& state)
   const double pitch = 1.05; // gap 0.05 between squares
   std::vector<double> x;
   std::vector<std::int32_t> cells, body;
+  // The squares in Morton order, as fdem orders every mesh
+  // (mesh::reorder_for_locality): a row-major order would make the rebuild's
+  // counting sort scatter across the whole table at 1M nodes.
+  std::vector<std::pair<std::uint64_t, std::int32_t>> order;
   for (std::int32_t k = 0; k < squares; ++k)
+  {
+    std::uint64_t code = 0;
+    for (int b = 0; b < 16; ++b)
+      code |= ((static_cast<std::uint64_t>(k % side) >> b) & 1U) << (2 * b) |
+              ((static_cast<std::uint64_t>(k / side) >> b) & 1U) << (2 * b + 1);
+    order.emplace_back(code, k);
+  }
+  std::sort(order.begin(), order.end());
+  for (const auto& [code, k] : order)
   {
     const double x0 = (k % side) * pitch, y0 = (k / side) * pitch;
     const auto n0 = static_cast<std::int32_t>(x.size() / 2);

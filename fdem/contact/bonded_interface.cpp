@@ -15,6 +15,7 @@ std::vector<std::int64_t> BondedInterfaces2D::build(const mesh::Boundary& bounda
                                                     std::vector<InterfaceSpec> specs)
 {
   specs_ = std::move(specs);
+  dissipated_.assign(specs_.size(), 0.0);
   node_.clear(), seg_a_.clear(), seg_b_.clear(), spec_.clear();
   xi_.clear(), area_.clear(), gn0_.clear(), state_.clear();
   const auto nn = static_cast<std::int32_t>(node_body.size());
@@ -215,6 +216,7 @@ double BondedInterfaces2D::add_forces(std::span<const double> x0, std::span<cons
       tn = r.tn, tt = r.tt;
       energy += area_[i] * r.stored;
       dissipated += area_[i] * r.dissipated;
+      dissipated_[spec_[i]] += area_[i] * r.dissipated;
       if (r.failed)
       {
         ++st.failed;

@@ -60,6 +60,11 @@ public:
   double max_omega_squared(std::span<const double> node_mass) const;
 
   const BondStats& stats() const { return stats_; }
+  /// Per interface: the energy its bonds' damage has dissipated so far, N mm.
+  std::span<const double> dissipated() const { return dissipated_; }
+  /// Per interface: its name (InterfaceSpec::name).
+  const std::string& name(std::size_t interface) const { return specs_[interface].name; }
+  std::size_t num_interfaces() const { return specs_.size(); }
   /// Per bond, for output: the bonded node, its interface, and the damage,
   /// normal and shear opening (mm) and mode mixity of the last update.
   std::span<const std::int32_t> bond_nodes() const { return node_; }
@@ -80,6 +85,7 @@ private:
   std::vector<std::int32_t> bond_count_; ///< intact bonds per mesh node
   std::vector<double> damage_out_, dn_out_, dt_out_, mix_out_;
   BondStats stats_;
+  std::vector<double> dissipated_; ///< per interface, cumulative
   std::vector<std::int64_t> initially_cracked_;
 };
 

@@ -101,11 +101,28 @@ void PenaltyContact2D::build(const mesh::Boundary& boundary,
 
 namespace
 {
+/// Spread the low 32 bits of v over the even bits of the result.
+inline std::uint64_t spread_bits(std::uint64_t v)
+{
+  v &= 0xFFFFFFFFULL;
+  v = (v | (v << 16)) & 0x0000FFFF0000FFFFULL;
+  v = (v | (v << 8)) & 0x00FF00FF00FF00FFULL;
+  v = (v | (v << 4)) & 0x0F0F0F0F0F0F0F0FULL;
+  v = (v | (v << 2)) & 0x3333333333333333ULL;
+  v = (v | (v << 1)) & 0x5555555555555555ULL;
+  return v;
+}
+
+/// Bucket of grid cell (ix, iy), counted from the lower-left cell of the
+/// boundary's box: the Morton code modulo the table size. Neighbouring
+/// cells get neighbouring buckets (the boundary arrays are in Morton order
+/// too, so the table is walked nearly sequentially); cells far apart may
+/// share a bucket, which only adds candidates that the distance test drops.
 inline std::uint64_t cell_hash(std::int64_t ix, std::int64_t iy, std::uint64_t mask)
 {
-  const auto h = static_cast<std::uint64_t>(ix) * 0x9E3779B97F4A7C15ULL ^
-                 static_cast<std::uint64_t>(iy) * 0xC2B2AE3D27D4EB4FULL;
-  return (h ^ (h >> 29)) & mask;
+  return (spread_bits(static_cast<std::uint64_t>(ix)) |
+          (spread_bits(static_cast<std::uint64_t>(iy)) << 1)) &
+         mask;
 }
 
 /// Squared distance from p to the segment ab.
@@ -134,12 +151,21 @@ void PenaltyContact2D::rebuild(std::span<const double> x0, std::span<const doubl
   // as large as a box, through a hashed table filled by counting sort: the
   // cost is linear in the number of segments and nodes.
   const double h = max_seg_ + 2 * skin_;
+  // Cell indices count from the box of the boundary (less one skin), so
+  // they are non-negative.
+  double x_min = 1e300, y_min = 1e300;
+  for (std::int32_t i = 0; i < nb; ++i)
+    x_min = std::min(x_min, x_build_[2 * i]), y_min = std::min(y_min, x_build_[2 * i + 1]);
+  x_min -= 2 * skin_ + h, y_min -= 2 * skin_ + h;
+  // About two buckets per segment: small enough to stay in cache, large
+  // enough that collisions rarely add candidates.
   std::size_t table = 16;
-  while (table < 8 * static_cast<std::size_t>(ns))
+  while (table < 2 * static_cast<std::size_t>(ns))
     table *= 2;
   const std::uint64_t mask = table - 1;
   keys_.clear();
-  std::vector<std::int32_t> key_seg;
+  auto& key_seg = scratch_seg_;
+  key_seg.clear();
   for (std::int32_t s = 0; s < ns; ++s)
   {
     const std::int32_t a = seg_[2 * s], b = seg_[2 * s + 1];
@@ -147,10 +173,10 @@ void PenaltyContact2D::rebuild(std::span<const double> x0, std::span<const doubl
                  x_hi = std::max(X(a, 0), X(b, 0)) + skin_;
     const double y_lo = std::min(X(a, 1), X(b, 1)) - skin_,
                  y_hi = std::max(X(a, 1), X(b, 1)) + skin_;
-    const auto ix0 = static_cast<std::int64_t>(std::floor(x_lo / h));
-    const auto ix1 = static_cast<std::int64_t>(std::floor(x_hi / h));
-    const auto iy0 = static_cast<std::int64_t>(std::floor(y_lo / h));
-    const auto iy1 = static_cast<std::int64_t>(std::floor(y_hi / h));
+    const auto ix0 = static_cast<std::int64_t>(std::floor((x_lo - x_min) / h));
+    const auto ix1 = static_cast<std::int64_t>(std::floor((x_hi - x_min) / h));
+    const auto iy0 = static_cast<std::int64_t>(std::floor((y_lo - y_min) / h));
+    const auto iy1 = static_cast<std::int64_t>(std::floor((y_hi - y_min) / h));
     for (auto ix = ix0; ix <= ix1; ++ix)
       for (auto iy = iy0; iy <= iy1; ++iy)
       {
@@ -164,19 +190,26 @@ void PenaltyContact2D::rebuild(std::span<const double> x0, std::span<const doubl
   std::partial_sum(bucket_off_.begin(), bucket_off_.end(), bucket_off_.begin());
   bucket_seg_.resize(keys_.size());
   {
-    std::vector<std::int32_t> fill(bucket_off_.begin(), bucket_off_.end() - 1);
+    auto& fill = scratch_fill_;
+    fill.assign(bucket_off_.begin(), bucket_off_.end() - 1);
     for (std::size_t e = 0; e < keys_.size(); ++e)
       bucket_seg_[fill[keys_[e]]++] = key_seg[e];
   }
 
   // Query every node's cell; keep pairs within the skin.
-  std::vector<std::int32_t> new_node, new_seg, local;
+  // The new list goes into scratch arrays that are swapped with the old one
+  // afterwards: no allocation once the capacities have grown.
+  auto& new_node = new_node_;
+  auto& new_seg = new_seg_;
+  auto& local = scratch_local_;
+  new_node.clear();
+  new_seg.clear();
   const double skin2 = skin_ * skin_;
   for (std::int32_t i = 0; i < nb; ++i)
   {
     const double px = x_build_[2 * i], py = x_build_[2 * i + 1];
-    const auto key = cell_hash(static_cast<std::int64_t>(std::floor(px / h)),
-                               static_cast<std::int64_t>(std::floor(py / h)), mask);
+    const auto key = cell_hash(static_cast<std::int64_t>(std::floor((px - x_min) / h)),
+                               static_cast<std::int64_t>(std::floor((py - y_min) / h)), mask);
     local.clear();
     for (std::int32_t k = bucket_off_[key]; k < bucket_off_[key + 1]; ++k)
     {
@@ -200,8 +233,12 @@ void PenaltyContact2D::rebuild(std::span<const double> x0, std::span<const doubl
   }
 
   // Carry the friction history of pairs that stay in the list.
-  std::vector<double> new_xi(new_node.size(), 0.0), new_tau(new_node.size(), 0.0);
-  std::vector<std::uint8_t> new_active(new_node.size(), 0);
+  auto& new_xi = new_xi_;
+  auto& new_tau = new_tau_;
+  auto& new_active = new_active_;
+  new_xi.assign(new_node.size(), 0.0);
+  new_tau.assign(new_node.size(), 0.0);
+  new_active.assign(new_node.size(), 0);
   std::size_t o = 0;
   for (std::size_t k = 0; k < new_node.size(); ++k)
   {
@@ -215,11 +252,11 @@ void PenaltyContact2D::rebuild(std::span<const double> x0, std::span<const doubl
       new_active[k] = cand_active_[o];
     }
   }
-  cand_node_ = std::move(new_node);
-  cand_seg_ = std::move(new_seg);
-  cand_xi_ = std::move(new_xi);
-  cand_tau_ = std::move(new_tau);
-  cand_active_ = std::move(new_active);
+  cand_node_.swap(new_node);
+  cand_seg_.swap(new_seg);
+  cand_xi_.swap(new_xi);
+  cand_tau_.swap(new_tau);
+  cand_active_.swap(new_active);
   stats_.candidates = static_cast<std::int64_t>(cand_node_.size());
   built_ = true;
 }
@@ -453,7 +490,9 @@ std::size_t PenaltyContact2D::memory_bytes() const
   auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   return b(seg_) + b(seg_body_) + b(node_) + b(node_body_) + b(node_area_) + b(node_seg_off_) +
          b(node_seg_) + b(node_law_alpha_) + b(cand_node_) + b(cand_seg_) + b(cand_xi_) +
-         b(cand_tau_) + b(cand_active_) + b(x_build_) + b(keys_) + b(bucket_off_) + b(bucket_seg_);
+         b(cand_tau_) + b(cand_active_) + b(x_build_) + b(keys_) + b(bucket_off_) + b(bucket_seg_) +
+         b(scratch_seg_) + b(scratch_fill_) + b(scratch_local_) + b(new_node_) + b(new_seg_) +
+         b(new_xi_) + b(new_tau_) + b(new_active_);
 }
 
 } // namespace fdem::contact

@@ -91,6 +91,11 @@ private:
   // scratch of the broad phase
   std::vector<std::uint64_t> keys_;
   std::vector<std::int32_t> bucket_off_, bucket_seg_;
+  // Rebuild scratch, kept to reuse its capacity.
+  std::vector<std::int32_t> scratch_seg_, scratch_fill_, scratch_local_;
+  std::vector<std::int32_t> new_node_, new_seg_;
+  std::vector<double> new_xi_, new_tau_;
+  std::vector<std::uint8_t> new_active_;
 };
 
 } // namespace fdem::contact

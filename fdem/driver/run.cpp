@@ -21,6 +21,14 @@ namespace fdem::driver
 
 namespace
 {
+/// A name usable as a CSV column: commas and double quotes become '_'.
+std::string csv_name(std::string name)
+{
+  std::replace_if(
+      name.begin(), name.end(), [](char c) { return c == ',' || c == '"'; }, '_');
+  return name;
+}
+
 std::atomic<int> g_signal{0};
 extern "C" void on_signal(int sig)
 {
@@ -107,8 +115,24 @@ RunSummary run(const model::Model& model, const RunOptions& options)
     for (const auto& p : model.probes)
       for (const char* q : {"ux", "uy", "vx", "vy", "ax", "ay"})
         h += fmt::format(",{}.{}", p.name, q);
+    for (const auto& g : model.reaction_groups)
+      h += fmt::format(",R.{0}.x,R.{0}.y", csv_name(g));
     history.write(h + "\n");
-    energy.write("step,time,dt,kinetic,strain,contact,dissipated,external_work,energy_error\n");
+    // The columns of the issue first, then the parts of `dissipated`, then
+    // the fracture energy of each bonded interface.
+    std::string e = "step,time,dt,kinetic,strain,contact,dissipated,external_work,energy_error,"
+                    "damping,friction,fracture,topology";
+    const auto& bonds = solver.bonds();
+    std::vector<std::string> seen;
+    for (std::size_t k = 0; k < bonds.num_interfaces(); ++k)
+    {
+      std::string name = csv_name(bonds.name(k));
+      if (std::find(seen.begin(), seen.end(), name) != seen.end())
+        name += fmt::format("#{}", k);
+      seen.push_back(name);
+      e += ",fracture." + name;
+    }
+    energy.write(e + "\n");
   }
 
   const bool want_u = has_field(model, "displacement"), want_v = has_field(model, "velocity");
@@ -177,13 +201,19 @@ RunSummary run(const model::Model& model, const RunOptions& options)
     return true;
   };
 
+  std::vector<double> reaction_sum;
   auto write_rows = [&]
   {
     const auto& e = solver.energies();
-    energy.write(fmt::format("{},{:.12g},{:.6g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.6g}\n",
-                             solver.station_step(), solver.station_time(), solver.last_dt(),
-                             e.kinetic, e.strain, e.contact, e.dissipated, e.external_work,
-                             e.error()));
+    std::string erow = fmt::format(
+        "{},{:.12g},{:.6g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.6g},{:.12g},{:.12g},"
+        "{:.12g},{:.12g}",
+        solver.station_step(), solver.station_time(), solver.last_dt(), e.kinetic, e.strain,
+        e.contact, e.dissipated, e.external_work, e.error(), e.damping, e.friction, e.fracture,
+        e.topology);
+    for (const double d : solver.bonds().dissipated())
+      erow += fmt::format(",{:.12g}", d);
+    energy.write(erow + "\n");
     std::string row = fmt::format("{},{:.12g}", solver.station_step(), solver.station_time());
     const auto a = solver.acceleration();
     for (const auto& p : model.probes)
@@ -193,6 +223,17 @@ RunSummary run(const model::Model& model, const RunOptions& options)
                          solver.displacement_at_station(i), solver.displacement_at_station(i + 1),
                          solver.velocity_at_station(i), solver.velocity_at_station(i + 1), a[i],
                          a[i + 1]);
+    }
+    if (!model.reaction_groups.empty())
+    {
+      // Force the supports apply, summed per group (at the station t_n).
+      reaction_sum.assign(2 * model.reaction_groups.size(), 0.0);
+      const auto r = solver.reactions();
+      for (std::size_t i = 0; i < model.constraints.size(); ++i)
+        if (const auto g = model.constraints[i].reaction_group; g >= 0)
+          reaction_sum[2 * static_cast<std::size_t>(g) + model.constraints[i].dof % 2] += r[i];
+      for (const double f : reaction_sum)
+        row += fmt::format(",{:.12g}", f);
     }
     history.write(row + "\n");
     ++sum.history_rows;

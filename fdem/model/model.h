@@ -37,6 +37,9 @@ struct DofConstraint
   double value = 0;
   std::int32_t function = 0;
   std::string origin; ///< "boundary[i] (group)" for messages
+  /// Index into Model::reaction_groups whose reaction this dof adds to
+  /// (-1: none).
+  std::int32_t reaction_group = -1;
 };
 
 /// A named point whose nearest node is recorded.
@@ -95,6 +98,9 @@ struct Model
   std::vector<TimeFunction> functions; ///< functions[0] is the constant 1
   std::vector<DofLoad> loads;
   std::vector<DofConstraint> constraints;
+  /// Physical groups of the [[boundary]] entries: history.csv records the
+  /// summed reaction of each (R.<group>.x, R.<group>.y).
+  std::vector<std::string> reaction_groups;
   std::vector<double> initial_velocity; ///< 2 per node
   std::vector<Probe> probes;
   TimeSettings time;

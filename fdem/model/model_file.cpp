@@ -279,6 +279,10 @@ Model read_model(const std::filesystem::path& path)
     const auto& b = bcs[i];
     const auto& g = group_ref(b, model);
     const std::string origin = fmt::format("{} ('{}')", b.path(), g.name);
+    auto rg = std::find(model.reaction_groups.begin(), model.reaction_groups.end(), g.name);
+    if (rg == model.reaction_groups.end())
+      rg = model.reaction_groups.insert(rg, g.name);
+    const auto reaction_group = static_cast<std::int32_t>(rg - model.reaction_groups.begin());
     const std::string type = b.string("type");
     if (type == "fixed")
     {
@@ -288,7 +292,7 @@ Model read_model(const std::filesystem::path& path)
       {
         const int k = component_index(b, "components", c);
         for (auto n : g.nodes)
-          constraints.add(b, {2 * n + k, ConstraintKind::fixed, 0.0, 0, origin});
+          constraints.add(b, {2 * n + k, ConstraintKind::fixed, 0.0, 0, origin, reaction_group});
       }
     }
     else if (type == "symmetry")
@@ -307,7 +311,7 @@ Model read_model(const std::filesystem::path& path)
       else
         b.fail("group", "a symmetry group must lie on a line x = const or y = const");
       for (auto n : g.nodes)
-        constraints.add(b, {2 * n + k, ConstraintKind::fixed, 0.0, 0, origin});
+        constraints.add(b, {2 * n + k, ConstraintKind::fixed, 0.0, 0, origin, reaction_group});
     }
     else if (type == "velocity" || type == "displacement")
     {
@@ -322,7 +326,7 @@ Model read_model(const std::filesystem::path& path)
           const double v = b.number(c);
           const int k = c[0] == 'x' ? 0 : 1;
           for (auto n : g.nodes)
-            constraints.add(b, {2 * n + k, kind, v, fn, origin});
+            constraints.add(b, {2 * n + k, kind, v, fn, origin, reaction_group});
         }
       if (!any)
         b.fail_table(fmt::format("a {} condition needs a value for x and/or y", type));

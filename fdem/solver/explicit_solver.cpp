@@ -191,7 +191,7 @@ void ExplicitSolver::step(double t_stop)
   const double tn = t_;
   const std::size_t nd = u_.size();
   std::fill(slots_.begin(), slots_.end(), 0.0);
-  double k_correction = 0, contact_dissipation = 0;
+  double k_correction = 0, friction = 0, fracture = 0;
   const std::span<double> s_strain(slots_.data(), threads_);
   double* s_kin = slots_.data() + threads_;
   double* s_diss = slots_.data() + 2 * threads_;
@@ -209,9 +209,9 @@ void ExplicitSolver::step(double t_stop)
       // Penalty energy stored in contacts and bonds; their losses are dissipated.
       double stored = 0;
       if (!contact_.empty())
-        stored += contact_.add_forces(x_, u_, f_, contact_dissipation);
+        stored += contact_.add_forces(x_, u_, f_, friction);
       if (!bonds_.empty())
-        stored += bonds_.add_forces(x_, u_, f_, contact_dissipation);
+        stored += bonds_.add_forces(x_, u_, f_, fracture);
       energy_.contact = stored;
       for (std::size_t i = 0; i < model.loads.size(); ++i)
       {
@@ -299,7 +299,10 @@ void ExplicitSolver::step(double t_stop)
     strain += s_strain[t], kin += s_kin[t], diss += s_diss[t];
   energy_.strain = strain;
   energy_.kinetic = kin;
-  energy_.dissipated += diss + contact_dissipation;
+  energy_.damping += diss;
+  energy_.friction += friction;
+  energy_.fracture += fracture;
+  energy_.dissipated += diss + friction + fracture;
   energy_.peak = std::max(energy_.peak, kin + strain);
   station_time_ = tn;
   station_step_ = step_;
@@ -343,6 +346,7 @@ void ExplicitSolver::split_cell_at_centroid(std::int32_t c)
   for (auto n : {n0, n1, n2, nn})
     for (int d = 0; d < 2; ++d)
       ke_after += 0.5 * mass_[2 * n + d] * v_[2 * n + d] * v_[2 * n + d];
+  energy_.topology += ke_before - ke_after;
   energy_.dissipated += ke_before - ke_after;
 }
 

@@ -19,8 +19,12 @@ struct Energies
 {
   double kinetic = 0;       ///< 1/2 v_n.M.v_n with v_n from eq (10)
   double strain = 0;        ///< 1/2 u_n.K.u_n
-  double contact = 0;       ///< penalty energy stored in contacts (later versions)
-  double dissipated = 0;    ///< damping (and later fracture, friction) losses
+  double contact = 0;       ///< penalty energy stored in contacts and bonds
+  double dissipated = 0;    ///< all losses: damping + friction + fracture + topology
+  double damping = 0;       ///< by mass-proportional damping
+  double friction = 0;      ///< by Coulomb slip in contacts
+  double fracture = 0;      ///< by bond damage (per interface: bonds().dissipated())
+  double topology = 0;      ///< kinetic energy lost to mass re-lumping at topology changes
   double external_work = 0; ///< work of loads and prescribed motions (trapezoidal in u)
   double initial = 0;       ///< E0 = kinetic + strain at t = 0
   double peak = 0;          ///< largest kinetic + strain so far

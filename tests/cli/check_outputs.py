@@ -8,9 +8,12 @@ Checks (see docs/output.md):
     *.part file is left;
   * run.json parses, has the documented keys and the expected status
     ("diverged" also needs diverged_at_step and message);
-  * energy.csv has exactly the documented header, every row has 9 finite
-    numbers, steps increase; history.csv has "step,time" plus 6 columns per
-    probe and finite rows; both have run.json's history_rows rows;
+  * energy.csv has the documented header (13 columns, then one
+    fracture.<interface> column per bonded interface), every row is finite,
+    steps increase, and dissipated = damping + friction + fracture +
+    topology; history.csv has "step,time", 6 columns per probe, then
+    R.<group>.x, R.<group>.y pairs, and finite rows; both have run.json's
+    history_rows rows;
   * results.h5 opens with h5py, every dataset is finite, every /step/<i>
     has the attributes time, step, mesh and fields that fit its mesh, frame
     steps strictly increase (no frame written twice);
@@ -35,7 +38,7 @@ import numpy as np
 
 ENERGY_HEADER = [
     "step", "time", "dt", "kinetic", "strain", "contact", "dissipated", "external_work",
-    "energy_error",
+    "energy_error", "damping", "friction", "fracture", "topology",
 ]
 RUN_JSON_KEYS = [
     "version", "model", "title", "status", "steps", "end_time", "wall_time_s",
@@ -204,20 +207,43 @@ def check(out_dir, status, probes=None):
     else:
         c.expect("diverged_at_step" not in run, "run.json: diverged_at_step in a completed run")
 
-    ehead, erows = read_csv(c, os.path.join(out_dir, "energy.csv"), ENERGY_HEADER)
+    ehead, erows = read_csv(c, os.path.join(out_dir, "energy.csv"))
+    if ehead:
+        n = len(ENERGY_HEADER)
+        c.expect(ehead[:n] == ENERGY_HEADER,
+                 f"energy.csv: header {','.join(ehead[:n])} is not {','.join(ENERGY_HEADER)}")
+        c.expect(all(h.startswith("fracture.") for h in ehead[n:]),
+                 f"energy.csv: unexpected columns {','.join(ehead[n:])}")
+        for r in erows:
+            if len(r) == len(ehead) and all(finite_number(v) for v in r):
+                v = dict(zip(ehead, map(float, r)))
+                parts = v["damping"] + v["friction"] + v["fracture"] + v["topology"]
+                if not c.expect(abs(parts - v["dissipated"]) <= 1e-9 * max(1.0, abs(v["dissipated"])),
+                                f"energy.csv: step {r[0]}: damping + friction + fracture + topology "
+                                f"= {parts} is not dissipated = {v['dissipated']}"):
+                    break
     hhead, hrows = read_csv(c, os.path.join(out_dir, "history.csv"))
     if hhead:
         c.expect(hhead[:2] == ["step", "time"], "history.csv: header does not start with step,time")
-        c.expect((len(hhead) - 2) % 6 == 0, "history.csv: not 6 columns per probe")
+        reactions = [h for h in hhead if h.startswith("R.")]
+        probe_cols = hhead[2:len(hhead) - len(reactions)]
+        c.expect(hhead[len(hhead) - len(reactions):] == reactions,
+                 "history.csv: reaction columns are not last")
+        c.expect(len(probe_cols) % 6 == 0, "history.csv: not 6 columns per probe")
+        c.expect(len(reactions) % 2 == 0 and all(
+            a.endswith(".x") and b.endswith(".y") and a[:-2] == b[:-2]
+            for a, b in zip(reactions[::2], reactions[1::2])),
+            f"history.csv: reaction columns {','.join(reactions)} are not R.<group>.x,R.<group>.y pairs")
         if probes is not None:
-            want = ["step", "time"] + [f"{p}.{q}" for p in probes
-                                       for q in ("ux", "uy", "vx", "vy", "ax", "ay")]
-            c.expect(hhead == want, f"history.csv: header {','.join(hhead)} is not {','.join(want)}")
+            want = [f"{p}.{q}" for p in probes for q in ("ux", "uy", "vx", "vy", "ax", "ay")]
+            c.expect(probe_cols == want,
+                     f"history.csv: probe columns {','.join(probe_cols)} are not {','.join(want)}")
     c.expect(len(erows) == len(hrows), f"energy.csv has {len(erows)} rows, history.csv {len(hrows)}")
     c.expect(run.get("history_rows") == len(erows),
              f"run.json: history_rows {run.get('history_rows')} but energy.csv has {len(erows)} rows")
-    if erows and all(len(r) == len(ENERGY_HEADER) for r in erows):
-        errs = [float(r[-1]) for r in erows if finite_number(r[-1])]
+    if erows and ehead and all(len(r) == len(ehead) for r in erows):
+        ie = ehead.index("energy_error") if "energy_error" in ehead else 8
+        errs = [float(r[ie]) for r in erows if finite_number(r[ie])]
         c.expect(all(e >= 0 for e in errs), "energy.csv: negative energy_error")
         last_step = int(float(erows[-1][0]))
         if status == "diverged" and isinstance(run.get("diverged_at_step"), int):

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -43,13 +44,16 @@ std::vector<double> column(const std::filesystem::path& file, const std::string&
 
 // The clamped four-ply beam with an initial interlaminar crack under a
 // 400 N triangular pulse (examples/beam_impact). Reference values are from
-// this code (a regression check, not a verification): the peak midpoint
-// deflection (0.5%: the run is deterministic; the margin absorbs compiler
-// and gmsh round-off). Checked physics: the energy audit closes (contact
-// and bond penalties and friction make it first order in dt: 1e-2; measured
-// 5e-3), the faces of the
-// initial crack separate, and the bonds outside the crack hold (the initial
-// crack has 134 failed bonds; at most a few more may fail).
+// this code (a regression check, not a verification). The contact chatter
+// and the bond thresholds make single values round-off sensitive: changing
+// the step by 1e-5 relative moved the peak midpoint deflection by 0.23% and
+// a 6% smaller step by 0.34%, but the rms deflection over the run by 0.007%
+// and 0.03%. So the rms is held to 0.5%, the peak to 2%. Checked physics:
+// the energy audit closes (contact and bond penalties and friction make it
+// first order in dt: 1e-2; measured 5e-3), the faces of the initial crack
+// separate, the bonds outside the crack hold (the initial crack has 134
+// failed bonds; at most a few more may fail), and the parts of the
+// dissipated energy add up.
 TEST(Examples, BeamImpact)
 {
   const auto model = model::read_model(FDEM_SOURCE_DIR "/examples/beam_impact/beam.toml");
@@ -73,9 +77,15 @@ TEST(Examples, BeamImpact)
       ipk = i;
     max_open = std::max(max_open, up[i] - lo[i]);
   }
-  std::printf("peak midpoint deflection %.6f mm at %.2f us; largest crack opening %.4f mm\n",
-              uy[ipk], t[ipk] * 1e6, max_open);
-  EXPECT_NEAR(uy[ipk], 0.249304, 0.005 * 0.249304);
+  double ms = 0;
+  for (std::size_t i = 1; i < uy.size(); ++i)
+    ms += 0.5 * (t[i] - t[i - 1]) * (uy[i] * uy[i] + uy[i - 1] * uy[i - 1]);
+  const double rms = std::sqrt(ms / (t.back() - t.front()));
+  std::printf("peak midpoint deflection %.6f mm at %.2f us, rms %.6f mm; largest crack opening "
+              "%.4f mm\n",
+              uy[ipk], t[ipk] * 1e6, rms, max_open);
+  EXPECT_NEAR(rms, 0.147193, 0.005 * 0.147193);
+  EXPECT_NEAR(uy[ipk], 0.249304, 0.02 * 0.249304);
   EXPECT_GT(max_open, 1e-2);
   std::ifstream js(opt.out_dir / "run.json");
   std::stringstream buf;
@@ -86,6 +96,23 @@ TEST(Examples, BeamImpact)
   const int failed = std::stoi(text.substr(pos + 10));
   EXPECT_GE(failed, 130);
   EXPECT_LE(failed, 150);
+  // energy.csv: dissipated = damping + friction + fracture + topology, and
+  // the interfaces' fracture columns add up to fracture.
+  const auto en = opt.out_dir / "energy.csv";
+  const double D = column(en, "dissipated").back(), fr = column(en, "fracture").back();
+  const double parts = column(en, "damping").back() + column(en, "friction").back() + fr +
+                       column(en, "topology").back();
+  double per_interface = 0;
+  for (const char* k : {"fracture.ply1-ply2", "fracture.ply2-ply3", "fracture.ply3-ply4"})
+    per_interface += column(en, k).back();
+  EXPECT_NEAR(parts, D, 1e-9 * D);
+  EXPECT_NEAR(per_interface, fr, 1e-9 * D);
+  EXPECT_GT(column(en, "friction").back(), 0);
+  // history.csv: the clamps' reactions.
+  double peak_reaction = 0;
+  for (const double r : column(opt.out_dir / "history.csv", "R.left.y"))
+    peak_reaction = std::max(peak_reaction, std::abs(r));
+  EXPECT_GT(peak_reaction, 10.0);
   EXPECT_TRUE(std::filesystem::exists(opt.out_dir / "results.xdmf"));
   EXPECT_TRUE(std::filesystem::exists(opt.out_dir / "results.h5"));
 }
