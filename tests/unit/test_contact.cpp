@@ -263,6 +263,95 @@ TEST(BondedInterface, NonMatchingTransitionCarriesUniformStress)
   EXPECT_LT(worst, 0.01);
 }
 
+// Self-contact: a U-shaped body (1.2 x 6 mm: two 0.5 mm arms on either side
+// of a 0.2 mm slot down to y = 1) whose arms swing into each other. The same contact machinery with
+// the body paired with itself must keep the slot faces apart (no crossing beyond a small fraction
+// of the slot), conserve linear momentum (no external force: round-off) and close the energy audit
+// (1%, as for the bar impact). Penalties: alpha_n = 1e6 (0.5 E / h), alpha_t = 3e5, mu 0.2. (With
+// alpha_t = alpha_n = 1e6 and mostly slipping contact the audit is off by 1.4%, energy created: the
+// slip return is first order in dt and scales with the penalties; see docs/verification.md.)
+TEST(Contact, SelfContactOfAUShapedBody)
+{
+  const double E = 2e5, rho = 7.85e-9, v0 = 20000;
+  const auto mat = test::isotropic(E, 0.3, rho);
+  auto full = mesh::make_rectangle(1.2, 6.0, 12, 60);
+  // Drop the cells of the slot 0.5 < x < 0.7, y > 1, then unused nodes.
+  mesh::Mesh u;
+  std::vector<std::int32_t> map(full.num_nodes(), -1);
+  for (std::int32_t c = 0; c < full.num_cells(); ++c)
+  {
+    double xc = 0, yc = 0;
+    for (int k = 0; k < 3; ++k)
+      xc += full.x[2 * full.cells[3 * c + k]] / 3, yc += full.x[2 * full.cells[3 * c + k] + 1] / 3;
+    if (xc > 0.5 && xc < 0.7 && yc > 1.0)
+      continue;
+    for (int k = 0; k < 3; ++k)
+    {
+      auto& n = map[full.cells[3 * c + k]];
+      if (n < 0)
+      {
+        n = u.num_nodes();
+        u.x.push_back(full.x[2 * full.cells[3 * c + k]]);
+        u.x.push_back(full.x[2 * full.cells[3 * c + k] + 1]);
+      }
+      u.cells.push_back(n);
+    }
+  }
+  mesh::PhysicalGroup dom{"domain", 2, {}, {}, {}};
+  for (std::int32_t c = 0; c < u.num_cells(); ++c)
+    dom.cells.push_back(c);
+  for (std::int32_t n = 0; n < u.num_nodes(); ++n)
+    dom.nodes.push_back(n);
+  u.groups.push_back(dom);
+  auto m = test::model_on(std::move(u), mat);
+  m.contacts.push_back({0, 0, {1e6, 3e5, 0.2}});
+  // The arms swing towards the slot, faster towards their tips.
+  for (std::int32_t n = 0; n < m.mesh.num_nodes(); ++n)
+  {
+    const double x = m.mesh.x[2 * n], y = m.mesh.x[2 * n + 1];
+    if (y > 1.0)
+      m.initial_velocity[2 * n] = (x < 0.6 ? v0 : -v0) * (y - 1.0) / 5.0;
+  }
+  solver::ExplicitSolver s(m);
+  const auto p0 = momenta(s);
+  double worst_overlap = 0;
+  long active_steps = 0;
+  // Free arms would swing 0.2 mm (omega_1 = 1e5 /s): they meet within
+  // a quarter period (15 us) and rebound.
+  const double t_end = 6e-5;
+  while (s.station_time() < t_end)
+  {
+    s.step(t_end);
+    active_steps += s.contact().stats().active > 0;
+    // Slot faces at the tips' height: the left arm's right face must stay
+    // left of the right arm's left face.
+    double left_face = -1e300, right_face = 1e300;
+    const auto x = s.coordinates();
+    const auto d = s.displacement();
+    for (std::int32_t n = 0; n < s.num_nodes(); ++n)
+    {
+      if (x[2 * n + 1] < 3.0)
+        continue;
+      if (std::abs(x[2 * n] - 0.5) < 1e-9)
+        left_face = std::max(left_face, x[2 * n] + d[2 * n]);
+      if (std::abs(x[2 * n] - 0.7) < 1e-9)
+        right_face = std::min(right_face, x[2 * n] + d[2 * n]);
+    }
+    worst_overlap = std::max(worst_overlap, left_face - right_face);
+  }
+  const auto p1 = momenta(s);
+  std::printf("contact active in %ld steps; worst face overlap %.3e mm (slot 0.2 mm); momentum "
+              "change %.2e; energy error %.2e, friction loss %.3e\n",
+              active_steps, worst_overlap, std::hypot(p1[0] - p0[0], p1[1] - p0[1]),
+              s.energies().error(), s.energies().friction);
+  EXPECT_GT(active_steps, 100);
+  EXPECT_LT(worst_overlap, 0.01); // 5% of the slot: the penalty's compliance
+  const double scale = s.total_mass() * v0;
+  EXPECT_LT(std::abs(p1[0] - p0[0]), 1e-10 * scale);
+  EXPECT_LT(std::abs(p1[1] - p0[1]), 1e-10 * scale);
+  EXPECT_LT(s.energies().error(), 0.01);
+}
+
 // A wave crosses the same kind of transition interface (h = 0.25 to 0.2,
 // K = 100 E / h) with less than 2% of its energy reflected. A smooth pulse
 // (sin^2 velocity, 20 coarse elements long, nu = 0 so the bar is exactly
