@@ -12,6 +12,7 @@
 #include "element/block_schedule.h"
 #include "element/tri3_plane_stress.h"
 #include "material/elastic_material.h"
+#include "material/hoffman.h"
 #include "mesh/bodies.h"
 #include "mesh/mesh.h"
 #include "model/model.h"
@@ -1505,6 +1506,75 @@ BENCHMARK(BM_bonded_step)
     ->Args({1, 1, 2})
     ->UseRealTime()
     ->Unit(benchmark::kMicrosecond);
+
+// ---------------------------------------------------------------------------
+// The plastic return on its own (Hoffman, plane stress, softening)
+
+/// 4096 material points of a T300 ply, each 0.1% to 2% beyond its softened
+/// surface (an explicit step moves a point far less), matrix or fibre law
+/// by the mode of the state (Gf 2 and 40 N/mm, l_c 0.5 mm); each iteration
+/// returns all of them from the same start. Arg 1: points inside the
+/// surface instead (the elastic check alone). Counter: returns per second.
+void BM_hoffman_return(benchmark::State& state)
+{
+  const bool elastic = state.range(0) != 0;
+  auto mat = t300();
+  material::Strengths st;
+  st.Xt = 1730, st.Xc = 1380, st.Yt = 66.5, st.Yc = 26.8, st.S12 = 133.7;
+  const auto h = material::hoffman_plane_stress(st);
+  const auto Q = material::plane_stress_stiffness(mat);
+  const auto matrix = material::softening_for(st.Yt, 2.0, 0.5);
+  const auto fibre = material::softening_for(st.Xt, 40.0, 0.5);
+  constexpr int n = 4096;
+  std::vector<std::array<double, 3>> eps(n);
+  std::vector<material::PlasticState> start(n), work(n);
+  std::vector<const material::Softening*> law(n);
+  std::uint32_t seed = 11;
+  auto rnd = [&seed]
+  {
+    seed = seed * 1664525u + 1013904223u;
+    return static_cast<double>(seed >> 8) / static_cast<double>(1u << 24);
+  };
+  for (int k = 0; k < n; ++k)
+  {
+    const double d[3] = {0.01 * (rnd() - 0.5), 0.01 * (rnd() - 0.5), 0.02 * (rnd() - 0.5)};
+    double sd[3];
+    for (int i = 0; i < 3; ++i)
+      sd[i] = Q[3 * i] * d[0] + Q[3 * i + 1] * d[1] + Q[3 * i + 2] * d[2];
+    law[k] = material::failure_mode(h, sd) == material::FailureMode::fibre ? &fibre : &matrix;
+    start[k].kappa = 0.5 * law[k]->kappa_u * rnd();
+    const double sb = 1 - start[k].kappa / law[k]->kappa_u;
+    double lo = 0, hi = 100;
+    for (int it = 0; it < 100; ++it)
+    {
+      const double mid = 0.5 * (lo + hi);
+      const double sg[3] = {mid * sd[0], mid * sd[1], mid * sd[2]};
+      (material::hoffman_phi(h, sg, sb) > 0 ? hi : lo) = mid;
+    }
+    const double over = elastic ? 0.98 : 1.001 + 0.02 * rnd();
+    eps[k] = {over * hi * d[0], over * hi * d[1], over * hi * d[2]};
+  }
+  long failures = 0, iterations = 0, returns = 0;
+  for (auto _ : state)
+  {
+    work = start;
+    for (int k = 0; k < n; ++k)
+    {
+      double sig[3];
+      const auto r = material::hoffman_return(h, Q, *law[k], eps[k].data(), work[k], sig);
+      failures += !r.converged || r.failed;
+      iterations += r.iterations;
+      benchmark::DoNotOptimize(sig);
+    }
+    returns += n;
+  }
+  if (failures > 0)
+    state.SkipWithError("a return failed");
+  state.counters["returns/s"] =
+      benchmark::Counter(static_cast<double>(returns), benchmark::Counter::kIsRate);
+  state.counters["newton_its"] = static_cast<double>(iterations) / static_cast<double>(returns);
+}
+BENCHMARK(BM_hoffman_return)->ArgName("elastic")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 int main(int argc, char** argv)
 {

@@ -8,6 +8,7 @@ add_library(fdem
   io/toml_reader.cpp
   io/xdmf_writer.cpp
   material/elastic_material.cpp
+  material/hoffman.cpp
   material/material_library.cpp
   mesh/gmsh_reader.cpp
   mesh/mesh.cpp

@@ -18,6 +18,12 @@ function(fdem_add_gtest name)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 600)
   endif()
+  # One label only: gtest_discover_tests splits a list of labels into
+  # separate property arguments (CMake 3.25).
+  list(LENGTH ARG_LABELS n_labels)
+  if(n_labels GREATER 1)
+    message(FATAL_ERROR "fdem_add_gtest(${name}): give one label, not ${ARG_LABELS}")
+  endif()
   gtest_discover_tests(${name}
     PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT} ${ARG_PROPERTIES}
     DISCOVERY_TIMEOUT 60)

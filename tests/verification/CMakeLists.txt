@@ -5,14 +5,14 @@ fdem_add_gtest(test_verification_cantilever SOURCES test_cantilever_vibration.cp
   LABELS verification)
 # DCB and ENF against beam theory: curves (CSV) into build/verification,
 # drawn as PNG by verification_delamination_plots. The third mesh of each
-# study runs with the label "long".
+# study runs with the label "long" (only: see fdem_add_gtest).
 set(FDEM_VERIFICATION_OUT ${PROJECT_BINARY_DIR}/verification)
 fdem_add_gtest(test_verification_delamination
   SOURCES test_delamination.cpp delamination_support.cpp LABELS verification
   PROPERTIES ENVIRONMENT FDEM_VERIFICATION_OUT=${FDEM_VERIFICATION_OUT}
              FIXTURES_SETUP delamination_curves)
 fdem_add_gtest(test_verification_delamination_long
-  SOURCES test_delamination.cpp delamination_support.cpp LABELS verification long
+  SOURCES test_delamination.cpp delamination_support.cpp LABELS long
   DEFINITIONS FDEM_LONG_VERIFICATION
   PROPERTIES ENVIRONMENT FDEM_VERIFICATION_OUT=${FDEM_VERIFICATION_OUT})
 find_program(FDEM_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)

@@ -1,0 +1,491 @@
+#include "material/hoffman.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace fdem::material
+{
+
+Strengths complete_strengths(const Strengths& s)
+{
+  Strengths c = s;
+  if (c.Zt == 0)
+    c.Zt = c.Yt;
+  if (c.Zc == 0)
+    c.Zc = c.Yc;
+  if (c.S13 == 0)
+    c.S13 = c.S12;
+  if (c.S23 == 0)
+    c.S23 = c.S12;
+  return c;
+}
+
+namespace
+{
+struct PairCoefficients
+{
+  double c12, c13, c23;
+};
+
+PairCoefficients pair_coefficients(const Strengths& s)
+{
+  const double x = 1 / (s.Xt * s.Xc), y = 1 / (s.Yt * s.Yc), z = 1 / (s.Zt * s.Zc);
+  return {0.5 * (x + y - z), 0.5 * (x + z - y), 0.5 * (y + z - x)};
+}
+} // namespace
+
+std::string hoffman_problem(const Strengths& in)
+{
+  const Strengths s = complete_strengths(in);
+  const std::pair<const char*, double> all[] = {{"Xt", s.Xt},   {"Xc", s.Xc},   {"Yt", s.Yt},
+                                                {"Yc", s.Yc},   {"Zt", s.Zt},   {"Zc", s.Zc},
+                                                {"S12", s.S12}, {"S13", s.S13}, {"S23", s.S23}};
+  for (const auto& [name, v] : all)
+    if (!(v > 0) || !std::isfinite(v))
+      return fmt::format("strength {} = {:g} must be positive", name, v);
+  // The quadratic part of the normal stresses, sum c_ij (s_i - s_j)^2, has
+  // the eigenvalue 0 (hydrostatic stress) and two more whose product is
+  // 12 M and sum 4 T: it is positive semi-definite iff T >= 0 and M >= 0,
+  // and the plane-stress surface is closed (bounded) iff M > 0.
+  const auto [c12, c13, c23] = pair_coefficients(s);
+  const double T = c12 + c13 + c23, M = c12 * c13 + c12 * c23 + c13 * c23;
+  if (!(T > 0) || !(M > 0))
+  {
+    const double tr = 4 * T, disc = std::sqrt(std::max(0.0, tr * tr - 48 * M));
+    return fmt::format("the Hoffman surface is not convex and closed: its quadratic part has the "
+                       "eigenvalue {:.4g} (c12 c13 + c12 c23 + c13 c23 = {:.4g} must be positive; "
+                       "Zt, Zc default to Yt, Yc)",
+                       0.5 * (tr - disc), M);
+  }
+  return "";
+}
+
+Hoffman3D hoffman_3d(const Strengths& in)
+{
+  const Strengths s = complete_strengths(in);
+  const auto [c12, c13, c23] = pair_coefficients(s);
+  Hoffman3D h;
+  auto P = [&h](int i, int j) -> double& { return h.P[6 * i + j]; };
+  P(0, 0) = 2 * (c12 + c13);
+  P(1, 1) = 2 * (c12 + c23);
+  P(2, 2) = 2 * (c13 + c23);
+  P(0, 1) = P(1, 0) = -2 * c12;
+  P(0, 2) = P(2, 0) = -2 * c13;
+  P(1, 2) = P(2, 1) = -2 * c23;
+  P(3, 3) = 2 / (s.S12 * s.S12);
+  P(4, 4) = 2 / (s.S23 * s.S23);
+  P(5, 5) = 2 / (s.S13 * s.S13);
+  h.p = {1 / s.Xt - 1 / s.Xc, 1 / s.Yt - 1 / s.Yc, 1 / s.Zt - 1 / s.Zc, 0, 0, 0};
+  return h;
+}
+
+double hoffman_index_3d(const Hoffman3D& h, const std::array<double, 6>& s)
+{
+  double q = 0, l = 0;
+  for (int i = 0; i < 6; ++i)
+  {
+    l += h.p[i] * s[i];
+    for (int j = 0; j < 6; ++j)
+      q += s[i] * h.P[6 * i + j] * s[j];
+  }
+  return 0.5 * q + l - 1;
+}
+
+HoffmanPlaneStress hoffman_plane_stress(const Strengths& in)
+{
+  const auto h3 = hoffman_3d(in);
+  HoffmanPlaneStress h;
+  h.P11 = h3.P[0];
+  h.P12 = h3.P[1];
+  h.P22 = h3.P[7];
+  h.P66 = h3.P[21];
+  h.p1 = h3.p[0];
+  h.p2 = h3.p[1];
+  return h;
+}
+
+namespace
+{
+inline void P_times(const HoffmanPlaneStress& h, const double s[3], double out[3])
+{
+  out[0] = h.P11 * s[0] + h.P12 * s[1];
+  out[1] = h.P12 * s[0] + h.P22 * s[1];
+  out[2] = h.P66 * s[2];
+}
+} // namespace
+
+double hoffman_phi(const HoffmanPlaneStress& h, const double s[3], double sbar)
+{
+  const double q =
+      h.P11 * s[0] * s[0] + 2 * h.P12 * s[0] * s[1] + h.P22 * s[1] * s[1] + h.P66 * s[2] * s[2];
+  return 0.5 * q + sbar * (h.p1 * s[0] + h.p2 * s[1]) - sbar * sbar;
+}
+
+double max_band_width(const ElasticMaterial& m, const Strengths& s, FailureMode mode, double Gf)
+{
+  if (mode == FailureMode::fibre)
+    return max_band_width(m.E1, Gf, std::max(s.Xt, s.Xc));
+  return std::min(max_band_width(m.E2, Gf, std::max(s.Yt, s.Yc)), max_band_width(m.G12, Gf, s.S12));
+}
+
+FailureMode failure_mode(const HoffmanPlaneStress& h, const double s[3])
+{
+  const double total = hoffman_phi(h, s, 1.0) + 1;
+  const double fibre = 0.5 * h.P11 * s[0] * s[0] + h.p1 * s[0];
+  return fibre >= 0.5 * total ? FailureMode::fibre : FailureMode::matrix;
+}
+
+namespace
+{
+/// Solve the 5x5 system A x = b in place (Gaussian elimination, partial
+/// pivoting). Returns false for a singular matrix.
+bool solve5(double A[5][5], double b[5])
+{
+  for (int k = 0; k < 5; ++k)
+  {
+    int piv = k;
+    for (int i = k + 1; i < 5; ++i)
+      if (std::abs(A[i][k]) > std::abs(A[piv][k]))
+        piv = i;
+    if (!(std::abs(A[piv][k]) > 0))
+      return false;
+    if (piv != k)
+    {
+      for (int j = 0; j < 5; ++j)
+        std::swap(A[k][j], A[piv][j]);
+      std::swap(b[k], b[piv]);
+    }
+    for (int i = k + 1; i < 5; ++i)
+    {
+      const double f = A[i][k] / A[k][k];
+      for (int j = k; j < 5; ++j)
+        A[i][j] -= f * A[k][j];
+      b[i] -= f * b[k];
+    }
+  }
+  for (int k = 4; k >= 0; --k)
+  {
+    double v = b[k];
+    for (int j = k + 1; j < 5; ++j)
+      v -= A[k][j] * b[j];
+    b[k] = v / A[k][k];
+  }
+  return true;
+}
+
+bool inverse3(const Stiffness2D& a, double inv[9])
+{
+  const double c00 = a[4] * a[8] - a[5] * a[7], c01 = a[5] * a[6] - a[3] * a[8],
+               c02 = a[3] * a[7] - a[4] * a[6];
+  const double det = a[0] * c00 + a[1] * c01 + a[2] * c02;
+  if (!(std::abs(det) > 0))
+    return false;
+  const double r = 1 / det;
+  inv[0] = c00 * r;
+  inv[1] = (a[2] * a[7] - a[1] * a[8]) * r;
+  inv[2] = (a[1] * a[5] - a[2] * a[4]) * r;
+  inv[3] = c01 * r;
+  inv[4] = (a[0] * a[8] - a[2] * a[6]) * r;
+  inv[5] = (a[2] * a[3] - a[0] * a[5]) * r;
+  inv[6] = c02 * r;
+  inv[7] = (a[1] * a[6] - a[0] * a[7]) * r;
+  inv[8] = (a[0] * a[4] - a[1] * a[3]) * r;
+  return true;
+}
+
+/// Energy dissipated per unit volume from kappa = 0 to kappa (sbar linear).
+inline double dissipated_to(const Softening& soft, double kappa)
+{
+  const double k = std::min(kappa, soft.kappa_u);
+  return soft.ft * (k - 0.5 * k * k / soft.kappa_u);
+}
+} // namespace
+
+namespace
+{
+/// The stress of the return at multiplier dl for the surface sbar:
+/// (C^-1 + dl P) s = C^-1 s_trial - dl sbar p.
+void stress_at(const HoffmanPlaneStress& h, const double Ci[9], const double tr[3], double dl,
+               double sb, double s[3])
+{
+  double A[9] = {Ci[0] + dl * h.P11,
+                 Ci[1] + dl * h.P12,
+                 Ci[2],
+                 Ci[3] + dl * h.P12,
+                 Ci[4] + dl * h.P22,
+                 Ci[5],
+                 Ci[6],
+                 Ci[7],
+                 Ci[8] + dl * h.P66};
+  double b[3];
+  for (int i = 0; i < 3; ++i)
+    b[i] = Ci[3 * i] * tr[0] + Ci[3 * i + 1] * tr[1] + Ci[3 * i + 2] * tr[2];
+  b[0] -= dl * sb * h.p1;
+  b[1] -= dl * sb * h.p2;
+  Stiffness2D a;
+  std::copy(A, A + 9, a.begin());
+  double inv[9];
+  inverse3(a, inv);
+  for (int i = 0; i < 3; ++i)
+    s[i] = inv[3 * i] * b[0] + inv[3 * i + 1] * b[1] + inv[3 * i + 2] * b[2];
+}
+
+/// For a fixed surface sbar: the multiplier dl >= 0 that returns the trial
+/// stress onto it. Phi(s(dl)) falls monotonically from Phi(trial) > 0 to
+/// a negative value at the centre of the ellipse: bracket, then
+/// bisection-safeguarded secant steps.
+double multiplier_for(const HoffmanPlaneStress& h, const double Ci[9], const double tr[3],
+                      double sb, double tol, double s[3])
+{
+  auto phi = [&](double dl)
+  {
+    stress_at(h, Ci, tr, dl, sb, s);
+    return hoffman_phi(h, s, sb);
+  };
+  double lo = 0, hi = 1e-6, f_lo = phi(0), f_hi = phi(hi);
+  while (f_hi > 0 && hi < 1e30)
+    lo = hi, f_lo = f_hi, hi *= 4, f_hi = phi(hi);
+  double dl = hi;
+  for (int it = 0; it < 200; ++it)
+  {
+    dl = f_lo != f_hi ? lo - f_lo * (hi - lo) / (f_hi - f_lo) : 0.5 * (lo + hi);
+    if (!(dl > lo && dl < hi) || it % 3 == 2)
+      dl = 0.5 * (lo + hi);
+    const double f = phi(dl);
+    if (std::abs(f) <= tol || hi - lo <= 1e-15 * hi)
+      break;
+    (f > 0 ? lo : hi) = dl;
+    (f > 0 ? f_lo : f_hi) = f;
+  }
+  phi(dl);
+  return dl;
+}
+} // namespace
+
+ReturnResult hoffman_return(const HoffmanPlaneStress& h, const Stiffness2D& Q,
+                            const Softening& soft, const double eps[3], PlasticState& st,
+                            double sig[3], const ReturnSettings& settings)
+{
+  ReturnResult r;
+  const double ku = soft.kappa_u;
+  const double ee[3] = {eps[0] - st.eps_p[0], eps[1] - st.eps_p[1], eps[2] - st.eps_p[2]};
+  double tr[3];
+  for (int i = 0; i < 3; ++i)
+    tr[i] = Q[3 * i] * ee[0] + Q[3 * i + 1] * ee[1] + Q[3 * i + 2] * ee[2];
+  if (st.kappa >= ku)
+  {
+    // Exhausted: no stress; all further strain is crack opening.
+    r.failed = true;
+    for (int i = 0; i < 3; ++i)
+      st.eps_p[i] = eps[i], sig[i] = 0;
+    return r;
+  }
+  const double sbar_n = 1 - st.kappa / ku;
+  const double phi_tr = hoffman_phi(h, tr, sbar_n);
+  if (phi_tr <= settings.tolerance)
+  {
+    for (int i = 0; i < 3; ++i)
+      sig[i] = tr[i];
+    r.residual = std::max(0.0, phi_tr);
+    return r;
+  }
+  r.plastic = true;
+  double Ci[9];
+  if (!inverse3(Q, Ci))
+  {
+    r.converged = false;
+    return r;
+  }
+  // Unknowns x = (s11, s22, s12, lambda, kappa); residuals scaled to O(1):
+  //   r_s = [C^-1 (s - s_trial) + lambda n] / e_scale     (n = P s + sbar p)
+  //   r_f = Phi(s, sbar(kappa))
+  //   r_k = [(kappa - kappa_n) sbar ft - lambda s.n] / (ft e_scale)
+  const double e_scale = std::max({std::abs(ee[0]), std::abs(ee[1]), std::abs(ee[2]), 1e-300});
+  const double pv[3] = {h.p1, h.p2, 0.0};
+  const double k_cap = ku * (1 - 1e-9);
+  auto residual = [&](const double x[5], double res[5])
+  {
+    const double sb = 1 - x[4] / ku;
+    double Ps[3], n[3];
+    P_times(h, x, Ps);
+    for (int i = 0; i < 3; ++i)
+      n[i] = Ps[i] + sb * pv[i];
+    for (int i = 0; i < 3; ++i)
+      res[i] = (Ci[3 * i] * (x[0] - tr[0]) + Ci[3 * i + 1] * (x[1] - tr[1]) +
+                Ci[3 * i + 2] * (x[2] - tr[2]) + x[3] * n[i]) /
+               e_scale;
+    res[3] = hoffman_phi(h, x, sb);
+    res[4] = ((x[4] - st.kappa) * sb * soft.ft - x[3] * (x[0] * n[0] + x[1] * n[1] + x[2] * n[2])) /
+             (soft.ft * e_scale);
+    double m = 0;
+    for (int i = 0; i < 5; ++i)
+      m += res[i] * res[i];
+    return m;
+  };
+  double x[5] = {tr[0], tr[1], tr[2], 0.0, st.kappa};
+  double res[5];
+  double merit = residual(x, res);
+  bool done = false;
+  for (int it = 0; it < settings.max_iterations; ++it)
+  {
+    r.iterations = it;
+    r.residual = std::abs(res[3]);
+    if (std::max({std::abs(res[0]), std::abs(res[1]), std::abs(res[2]), std::abs(res[3]),
+                  std::abs(res[4])}) <= settings.tolerance)
+    {
+      done = true;
+      break;
+    }
+    const double *s = x, dl = x[3], kappa = x[4];
+    const double sb = 1 - kappa / ku, dsb = -1 / ku;
+    double Ps[3], n[3];
+    P_times(h, s, Ps);
+    for (int i = 0; i < 3; ++i)
+      n[i] = Ps[i] + sb * pv[i];
+    const double sp = s[0] * pv[0] + s[1] * pv[1];
+    const double sn = s[0] * n[0] + s[1] * n[1] + s[2] * n[2];
+    double J[5][5];
+    const double P[3][3] = {{h.P11, h.P12, 0}, {h.P12, h.P22, 0}, {0, 0, h.P66}};
+    const double ks = 1 / (soft.ft * e_scale);
+    for (int i = 0; i < 3; ++i)
+    {
+      for (int j = 0; j < 3; ++j)
+        J[i][j] = (Ci[3 * i + j] + dl * P[i][j]) / e_scale;
+      J[i][3] = n[i] / e_scale;
+      J[i][4] = dl * dsb * pv[i] / e_scale;
+      J[3][i] = n[i];
+      J[4][i] = -dl * (2 * Ps[i] + sb * pv[i]) * ks;
+    }
+    J[3][3] = 0;
+    J[3][4] = dsb * (sp - 2 * sb);
+    J[4][3] = -sn * ks;
+    J[4][4] = (sb * soft.ft + (kappa - st.kappa) * dsb * soft.ft - dl * dsb * sp) * ks;
+    double dx[5];
+    for (int i = 0; i < 5; ++i)
+      dx[i] = -res[i];
+    if (!solve5(J, dx))
+      break;
+    // Backtracking on the merit |r|^2, keeping lambda >= 0 and
+    // kappa_n <= kappa < kappa_u.
+    double alpha = 1;
+    bool moved = false;
+    for (int ls = 0; ls < 30; ++ls, alpha *= 0.5)
+    {
+      double xn[5];
+      for (int i = 0; i < 5; ++i)
+        xn[i] = x[i] + alpha * dx[i];
+      xn[3] = std::max(xn[3], 0.0);
+      xn[4] = std::clamp(xn[4], st.kappa, k_cap);
+      double rn[5];
+      const double mn = residual(xn, rn);
+      if (mn < (1 - 1e-4 * alpha) * merit || (ls == 29 && mn < merit))
+      {
+        std::copy(xn, xn + 5, x);
+        std::copy(rn, rn + 5, res);
+        merit = mn;
+        moved = true;
+        break;
+      }
+    }
+    if (!moved)
+      break;
+  }
+  if (!done)
+  {
+    // Fallback, robust for large steps: for a fixed kappa the return is a
+    // monotone scalar problem in lambda; the consistency of kappa,
+    //   G(kappa) = (kappa - kappa_n) sbar ft - lambda s.n = 0,
+    // is negative at kappa_n and again as sbar -> 0: its first root is the
+    // return; without one the step exhausts the softening (a snap-back
+    // within the step) and the point fails below.
+    double sl[3];
+    auto G = [&](double k, double& dl_out)
+    {
+      const double sb = 1 - k / ku;
+      dl_out = multiplier_for(h, Ci, tr, sb, settings.tolerance, sl);
+      double Ps[3];
+      P_times(h, sl, Ps);
+      const double sn = sl[0] * (Ps[0] + sb * pv[0]) + sl[1] * (Ps[1] + sb * pv[1]) + sl[2] * Ps[2];
+      return ((k - st.kappa) * sb * soft.ft - dl_out * sn) / (soft.ft * e_scale);
+    };
+    double dl_tmp = 0, a = st.kappa, ga = G(a, dl_tmp), b = a, gb = ga;
+    bool bracket = false;
+    constexpr int scan = 64;
+    for (int i = 1; i <= scan && !bracket; ++i)
+    {
+      b = st.kappa + (k_cap - st.kappa) * i / scan;
+      gb = G(b, dl_tmp);
+      if (gb >= 0)
+        bracket = true;
+      else
+        a = b, ga = gb;
+    }
+    if (bracket)
+    {
+      for (int it = 0; it < 200; ++it)
+      {
+        const double m = 0.5 * (a + b);
+        const double gm = G(m, dl_tmp);
+        (gm < 0 ? a : b) = m;
+        (gm < 0 ? ga : gb) = gm;
+        if (b - a <= 1e-15 * ku)
+          break;
+      }
+      const double k = 0.5 * (a + b);
+      const double dl = [&]
+      {
+        double d = 0;
+        G(k, d);
+        return d;
+      }();
+      x[0] = sl[0], x[1] = sl[1], x[2] = sl[2], x[3] = dl, x[4] = k;
+      residual(x, res);
+      done = std::abs(res[3]) <= 1e3 * settings.tolerance;
+      r.iterations = settings.max_iterations;
+    }
+    else
+      x[4] = ku; // no return with kappa < kappa_u: fails below
+  }
+  const double kappa = x[4];
+  // No state on the surface with kappa < kappa_u (the iterate is pinned at
+  // kappa_u), or no convergence within the last 5% of the strength, where
+  // the shrinking surface makes the system ill-conditioned: the step
+  // exhausts the softening and the point fails (a crack), the rest of its
+  // fracture energy dissipated at once.
+  if (kappa >= ku * (1 - 1e-6) || (!done && 1 - kappa / ku < 0.05))
+  {
+    {
+      r.failed = true;
+      r.converged = true;
+      r.dissipation = dissipated_to(soft, ku) - dissipated_to(soft, st.kappa);
+      st.kappa = ku;
+      for (int i = 0; i < 3; ++i)
+        st.eps_p[i] = eps[i], sig[i] = 0;
+      return r;
+    }
+  }
+  const double dl = x[3];
+  const double* s = x;
+  if (!done)
+  {
+    r.converged = false;
+    return r;
+  }
+  // eps_p += dl n at the converged state.
+  {
+    const double sb = 1 - kappa / ku;
+    double Ps[3];
+    P_times(h, s, Ps);
+    for (int i = 0; i < 3; ++i)
+      st.eps_p[i] += dl * (Ps[i] + sb * pv[i]);
+  }
+  r.dissipation = dissipated_to(soft, kappa) - dissipated_to(soft, st.kappa);
+  st.kappa = kappa;
+  for (int i = 0; i < 3; ++i)
+    sig[i] = s[i];
+  return r;
+}
+
+} // namespace fdem::material
