@@ -139,42 +139,6 @@ FailureMode failure_mode(const HoffmanPlaneStress& h, const double s[3])
 
 namespace
 {
-/// Solve the 5x5 system A x = b in place (Gaussian elimination, partial
-/// pivoting). Returns false for a singular matrix.
-bool solve5(double A[5][5], double b[5])
-{
-  for (int k = 0; k < 5; ++k)
-  {
-    int piv = k;
-    for (int i = k + 1; i < 5; ++i)
-      if (std::abs(A[i][k]) > std::abs(A[piv][k]))
-        piv = i;
-    if (!(std::abs(A[piv][k]) > 0))
-      return false;
-    if (piv != k)
-    {
-      for (int j = 0; j < 5; ++j)
-        std::swap(A[k][j], A[piv][j]);
-      std::swap(b[k], b[piv]);
-    }
-    for (int i = k + 1; i < 5; ++i)
-    {
-      const double f = A[i][k] / A[k][k];
-      for (int j = k; j < 5; ++j)
-        A[i][j] -= f * A[k][j];
-      b[i] -= f * b[k];
-    }
-  }
-  for (int k = 4; k >= 0; --k)
-  {
-    double v = b[k];
-    for (int j = k + 1; j < 5; ++j)
-      v -= A[k][j] * b[j];
-    b[k] = v / A[k][k];
-  }
-  return true;
-}
-
 bool inverse3(const Stiffness2D& a, double inv[9])
 {
   const double c00 = a[4] * a[8] - a[5] * a[7], c01 = a[5] * a[6] - a[3] * a[8],
@@ -205,29 +169,32 @@ inline double dissipated_to(const Softening& soft, double kappa)
 
 namespace
 {
+/// C^-1 + dl P: the matrix of the return's stress equations.
+Stiffness2D return_matrix(const HoffmanPlaneStress& h, const double Ci[9], double dl)
+{
+  return {Ci[0] + dl * h.P11,
+          Ci[1] + dl * h.P12,
+          Ci[2],
+          Ci[3] + dl * h.P12,
+          Ci[4] + dl * h.P22,
+          Ci[5],
+          Ci[6],
+          Ci[7],
+          Ci[8] + dl * h.P66};
+}
+
 /// The stress of the return at multiplier dl for the surface sbar:
 /// (C^-1 + dl P) s = C^-1 s_trial - dl sbar p.
 void stress_at(const HoffmanPlaneStress& h, const double Ci[9], const double tr[3], double dl,
                double sb, double s[3])
 {
-  double A[9] = {Ci[0] + dl * h.P11,
-                 Ci[1] + dl * h.P12,
-                 Ci[2],
-                 Ci[3] + dl * h.P12,
-                 Ci[4] + dl * h.P22,
-                 Ci[5],
-                 Ci[6],
-                 Ci[7],
-                 Ci[8] + dl * h.P66};
   double b[3];
   for (int i = 0; i < 3; ++i)
     b[i] = Ci[3 * i] * tr[0] + Ci[3 * i + 1] * tr[1] + Ci[3 * i + 2] * tr[2];
   b[0] -= dl * sb * h.p1;
   b[1] -= dl * sb * h.p2;
-  Stiffness2D a;
-  std::copy(A, A + 9, a.begin());
   double inv[9];
-  inverse3(a, inv);
+  inverse3(return_matrix(h, Ci, dl), inv);
   for (int i = 0; i < 3; ++i)
     s[i] = inv[3 * i] * b[0] + inv[3 * i + 1] * b[1] + inv[3 * i + 2] * b[2];
 }
@@ -305,20 +272,21 @@ ReturnResult hoffman_return(const HoffmanPlaneStress& h, const Stiffness2D& Q,
   const double e_scale = std::max({std::abs(ee[0]), std::abs(ee[1]), std::abs(ee[2]), 1e-300});
   const double pv[3] = {h.p1, h.p2, 0.0};
   const double k_cap = ku * (1 - 1e-9);
+  const double inv_e = 1 / e_scale, inv_fe = 1 / (soft.ft * e_scale), inv_ku = 1 / ku;
   auto residual = [&](const double x[5], double res[5])
   {
-    const double sb = 1 - x[4] / ku;
+    const double sb = 1 - x[4] * inv_ku;
     double Ps[3], n[3];
     P_times(h, x, Ps);
     for (int i = 0; i < 3; ++i)
       n[i] = Ps[i] + sb * pv[i];
+    const double d0 = x[0] - tr[0], d1 = x[1] - tr[1], d2 = x[2] - tr[2];
     for (int i = 0; i < 3; ++i)
-      res[i] = (Ci[3 * i] * (x[0] - tr[0]) + Ci[3 * i + 1] * (x[1] - tr[1]) +
-                Ci[3 * i + 2] * (x[2] - tr[2]) + x[3] * n[i]) /
-               e_scale;
-    res[3] = hoffman_phi(h, x, sb);
-    res[4] = ((x[4] - st.kappa) * sb * soft.ft - x[3] * (x[0] * n[0] + x[1] * n[1] + x[2] * n[2])) /
-             (soft.ft * e_scale);
+      res[i] = (Ci[3 * i] * d0 + Ci[3 * i + 1] * d1 + Ci[3 * i + 2] * d2 + x[3] * n[i]) * inv_e;
+    res[3] = 0.5 * (x[0] * Ps[0] + x[1] * Ps[1] + x[2] * Ps[2]) +
+             sb * (x[0] * pv[0] + x[1] * pv[1]) - sb * sb;
+    res[4] = ((x[4] - st.kappa) * sb * soft.ft - x[3] * (x[0] * n[0] + x[1] * n[1] + x[2] * n[2])) *
+             inv_fe;
     double m = 0;
     for (int i = 0; i < 5; ++i)
       m += res[i] * res[i];
@@ -346,27 +314,41 @@ ReturnResult hoffman_return(const HoffmanPlaneStress& h, const Stiffness2D& Q,
       n[i] = Ps[i] + sb * pv[i];
     const double sp = s[0] * pv[0] + s[1] * pv[1];
     const double sn = s[0] * n[0] + s[1] * n[1] + s[2] * n[2];
-    double J[5][5];
-    const double P[3][3] = {{h.P11, h.P12, 0}, {h.P12, h.P22, 0}, {0, 0, h.P66}};
-    const double ks = 1 / (soft.ft * e_scale);
+    // The Newton step by elimination of the stress (Schur complement):
+    //   A ds + n dl' + c dk = -r_s      A = C^-1 + dl P, c = dl sbar' p
+    //   n.ds          + e dk = -r_f      e = sbar' (s.p - 2 sbar)
+    //   g.ds + m dl'  + q dk = -r_k      g = -dl (2 P s + sbar p), m = -s.n
+    // with ds = -A^-1 (r_s + n dl' + c dk) leaves a 2x2 system in (dl', dk).
+    // (Residuals unscaled here: res holds the scaled ones.)
+    const double rs[3] = {res[0] * e_scale, res[1] * e_scale, res[2] * e_scale};
+    const double rf = res[3], rk = res[4] * soft.ft * e_scale;
+    double Ai[9];
+    if (!inverse3(return_matrix(h, Ci, dl), Ai))
+      break;
+    const double c[3] = {dl * dsb * pv[0], dl * dsb * pv[1], 0.0};
+    const double g[3] = {-dl * (2 * Ps[0] + sb * pv[0]), -dl * (2 * Ps[1] + sb * pv[1]),
+                         -dl * 2 * Ps[2]};
+    const double e = dsb * (sp - 2 * sb), m = -sn;
+    const double q = sb * soft.ft + (kappa - st.kappa) * dsb * soft.ft - dl * dsb * sp;
+    double u[3], v[3], w[3];
     for (int i = 0; i < 3; ++i)
     {
-      for (int j = 0; j < 3; ++j)
-        J[i][j] = (Ci[3 * i + j] + dl * P[i][j]) / e_scale;
-      J[i][3] = n[i] / e_scale;
-      J[i][4] = dl * dsb * pv[i] / e_scale;
-      J[3][i] = n[i];
-      J[4][i] = -dl * (2 * Ps[i] + sb * pv[i]) * ks;
+      u[i] = Ai[3 * i] * n[0] + Ai[3 * i + 1] * n[1] + Ai[3 * i + 2] * n[2];
+      v[i] = Ai[3 * i] * c[0] + Ai[3 * i + 1] * c[1] + Ai[3 * i + 2] * c[2];
+      w[i] = Ai[3 * i] * rs[0] + Ai[3 * i + 1] * rs[1] + Ai[3 * i + 2] * rs[2];
     }
-    J[3][3] = 0;
-    J[3][4] = dsb * (sp - 2 * sb);
-    J[4][3] = -sn * ks;
-    J[4][4] = (sb * soft.ft + (kappa - st.kappa) * dsb * soft.ft - dl * dsb * sp) * ks;
-    double dx[5];
-    for (int i = 0; i < 5; ++i)
-      dx[i] = -res[i];
-    if (!solve5(J, dx))
+    auto dot = [](const double* a3, const double* b3)
+    { return a3[0] * b3[0] + a3[1] * b3[1] + a3[2] * b3[2]; };
+    const double a11 = dot(n, u), a12 = dot(n, v) - e, a21 = dot(g, u) - m, a22 = dot(g, v) - q;
+    const double b1 = rf - dot(n, w), b2 = rk - dot(g, w);
+    const double det = a11 * a22 - a12 * a21;
+    if (!(std::abs(det) > 0))
       break;
+    double dx[5];
+    dx[3] = (b1 * a22 - a12 * b2) / det;
+    dx[4] = (a11 * b2 - a21 * b1) / det;
+    for (int i = 0; i < 3; ++i)
+      dx[i] = -(w[i] + u[i] * dx[3] + v[i] * dx[4]);
     // Backtracking on the merit |r|^2, keeping lambda >= 0 and
     // kappa_n <= kappa < kappa_u.
     double alpha = 1;

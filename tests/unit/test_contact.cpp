@@ -14,6 +14,22 @@ using test::two_bodies;
 
 namespace
 {
+/// Replace the contact of a two-body model by a transition interface of
+/// penalty K (bonds that never fail), small-strain kinematics.
+void bond_by_transition_interface(model::Model& m, double K)
+{
+  m.contacts.clear();
+  contact::InterfaceSpec sp;
+  sp.body_a = 0;
+  sp.body_b = 1;
+  sp.transition = true;
+  sp.tolerance = 1e-6;
+  sp.law.penalty = K;
+  sp.law.normal_strength = sp.law.shear_strength = sp.law.GIc = sp.law.GIIc = 1e300;
+  m.interfaces.push_back(sp);
+  m.finite_strain = false;
+}
+
 std::array<double, 3> momenta(const solver::ExplicitSolver& s)
 {
   // Linear momentum sum m v_{n+1/2} and angular momentum sum m x_{n+1} x v_{n+1/2}:
@@ -225,16 +241,7 @@ TEST(BondedInterface, NonMatchingTransitionCarriesUniformStress)
   const auto mat = test::isotropic(E, 0.3, rho);
   auto m = two_bodies(mesh::make_rectangle(L, 1, 20, 4), mesh::make_rectangle(L, 1, 25, 5), L, 0.0,
                       mat, {1.0, 0.0, 0.0});
-  m.contacts.clear();
-  contact::InterfaceSpec sp;
-  sp.body_a = 0;
-  sp.body_b = 1;
-  sp.transition = true;
-  sp.tolerance = 1e-6;
-  sp.law.penalty = 100 * E / 0.2;
-  sp.law.normal_strength = sp.law.shear_strength = sp.law.GIc = sp.law.GIIc = 1e300;
-  m.interfaces.push_back(sp);
-  m.finite_strain = false;
+  bond_by_transition_interface(m, 100 * E / 0.2);
   // Left end: roller in x, one point fixed in y; right end pulled in x.
   test::fix_group(m, "left", 0);
   m.constraints.push_back({2 * m.mesh.find_group("left")->nodes.front() + 1,
@@ -364,16 +371,7 @@ TEST(BondedInterface, WavePassesTransitionWithSmallReflection)
   const auto mat = test::isotropic(E, 0.0, rho);
   auto m = two_bodies(mesh::make_rectangle(L1, 1, 40, 4), mesh::make_rectangle(L2, 1, 150, 5), L1,
                       0.0, mat, {1.0, 0.0, 0.0});
-  m.contacts.clear();
-  contact::InterfaceSpec sp;
-  sp.body_a = 0;
-  sp.body_b = 1;
-  sp.transition = true;
-  sp.tolerance = 1e-6;
-  sp.law.penalty = 100 * E / 0.2;
-  sp.law.normal_strength = sp.law.shear_strength = sp.law.GIc = sp.law.GIIc = 1e300;
-  m.interfaces.push_back(sp);
-  m.finite_strain = false;
+  bond_by_transition_interface(m, 100 * E / 0.2);
   const double c = std::sqrt(E / rho), T = 5.0 / c; // pulse length 5 mm
   std::vector<double> t, f;
   for (int i = 0; i <= 64; ++i)

@@ -127,6 +127,30 @@ double crack_length(const solver::ExplicitSolver& s, double x0)
       tip = std::max(tip, s.coordinates()[2 * b.bond_nodes()[i]]);
   return tip - x0;
 }
+
+/// Run `m` to t_end, recording `samples` evenly spaced stations: the time,
+/// then whatever `record` adds; the run's energy error, steps and cells.
+template <class Record>
+Curve sample_run(const model::Model& m, double t_end, int samples, Record record)
+{
+  solver::ExplicitSolver solver(m);
+  const double sample = t_end / samples;
+  Curve c;
+  double next = 0;
+  while (solver.station_time() < t_end)
+  {
+    solver.step(t_end);
+    if (solver.station_time() + 1e-15 < next)
+      continue;
+    next += sample;
+    c.t.push_back(solver.station_time());
+    record(solver, c);
+  }
+  c.energy_error = solver.energies().error();
+  c.steps = solver.step_count();
+  c.cells = solver.elements().size();
+  return c;
+}
 } // namespace
 
 // ---------------------------------------------------------------- DCB
@@ -196,30 +220,18 @@ Curve run_dcb(const DcbSpec& s)
   const auto lo = nearest_node(m, "left", 0, s.arm / 2);
   const auto up = nearest_node(m, "left_b", 0, 1.5 * s.arm);
 
-  solver::ExplicitSolver solver(m);
   const double t_end = s.opening / s.opening_rate + 0.5 * s.ramp;
-  const double sample = t_end / 400;
-  Curve c;
-  double next = 0;
-  while (solver.station_time() < t_end)
-  {
-    solver.step(t_end);
-    if (solver.station_time() + 1e-15 < next)
-      continue;
-    next += sample;
-    double P = 0;
-    for (auto i : upper_load)
-      P += solver.reactions()[i];
-    c.t.push_back(solver.station_time());
-    c.delta.push_back(solver.displacement_at_station(2 * up + 1) -
-                      solver.displacement_at_station(2 * lo + 1));
-    c.load.push_back(P);
-    c.crack.push_back(crack_length(solver, 0.0));
-  }
-  c.energy_error = solver.energies().error();
-  c.steps = solver.step_count();
-  c.cells = solver.elements().size();
-  return c;
+  return sample_run(m, t_end, 400,
+                    [&](const solver::ExplicitSolver& solver, Curve& c)
+                    {
+                      double P = 0;
+                      for (auto i : upper_load)
+                        P += solver.reactions()[i];
+                      c.delta.push_back(solver.displacement_at_station(2 * up + 1) -
+                                        solver.displacement_at_station(2 * lo + 1));
+                      c.load.push_back(P);
+                      c.crack.push_back(crack_length(solver, 0.0));
+                    });
 }
 
 // ---------------------------------------------------------------- ENF
@@ -289,27 +301,17 @@ Curve run_enf(const EnfSpec& s)
   const auto over_left = nearest_node(m, "top", 0, s.arm);
   const auto over_right = nearest_node(m, "top", 2 * s.half_span, s.arm);
 
-  solver::ExplicitSolver solver(m);
   const double t_end = s.deflection / s.deflection_rate + 0.5 * s.ramp;
-  const double sample = t_end / 1500; // the branch spans 6% of the deflection
-  Curve c;
-  double next = 0;
-  while (solver.station_time() < t_end)
-  {
-    solver.step(t_end);
-    if (solver.station_time() + 1e-15 < next)
-      continue;
-    next += sample;
-    auto uy = [&](std::int32_t n) { return solver.displacement_at_station(2 * n + 1); };
-    c.t.push_back(solver.station_time());
-    c.delta.push_back(0.5 * (uy(over_left) + uy(over_right)) - uy(mid));
-    c.load.push_back(-solver.reactions()[load_constraint]);
-    c.crack.push_back(crack_length(solver, -s.overhang) - s.overhang);
-  }
-  c.energy_error = solver.energies().error();
-  c.steps = solver.step_count();
-  c.cells = solver.elements().size();
-  return c;
+  // 1500 samples: the propagation branch spans only 6% of the deflection.
+  return sample_run(m, t_end, 1500,
+                    [&](const solver::ExplicitSolver& solver, Curve& c)
+                    {
+                      auto uy = [&](std::int32_t n)
+                      { return solver.displacement_at_station(2 * n + 1); };
+                      c.delta.push_back(0.5 * (uy(over_left) + uy(over_right)) - uy(mid));
+                      c.load.push_back(-solver.reactions()[load_constraint]);
+                      c.crack.push_back(crack_length(solver, -s.overhang) - s.overhang);
+                    });
 }
 
 } // namespace fdem::verification
