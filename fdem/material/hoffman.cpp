@@ -139,26 +139,6 @@ FailureMode failure_mode(const HoffmanPlaneStress& h, const double s[3])
 
 namespace
 {
-bool inverse3(const Stiffness2D& a, double inv[9])
-{
-  const double c00 = a[4] * a[8] - a[5] * a[7], c01 = a[5] * a[6] - a[3] * a[8],
-               c02 = a[3] * a[7] - a[4] * a[6];
-  const double det = a[0] * c00 + a[1] * c01 + a[2] * c02;
-  if (!(std::abs(det) > 0))
-    return false;
-  const double r = 1 / det;
-  inv[0] = c00 * r;
-  inv[1] = (a[2] * a[7] - a[1] * a[8]) * r;
-  inv[2] = (a[1] * a[5] - a[2] * a[4]) * r;
-  inv[3] = c01 * r;
-  inv[4] = (a[0] * a[8] - a[2] * a[6]) * r;
-  inv[5] = (a[2] * a[3] - a[0] * a[5]) * r;
-  inv[6] = c02 * r;
-  inv[7] = (a[1] * a[6] - a[0] * a[7]) * r;
-  inv[8] = (a[0] * a[4] - a[1] * a[3]) * r;
-  return true;
-}
-
 /// Energy dissipated per unit volume from kappa = 0 to kappa (sbar linear).
 inline double dissipated_to(const Softening& soft, double kappa)
 {
@@ -169,34 +149,19 @@ inline double dissipated_to(const Softening& soft, double kappa)
 
 namespace
 {
-/// C^-1 + dl P: the matrix of the return's stress equations.
-Stiffness2D return_matrix(const HoffmanPlaneStress& h, const double Ci[9], double dl)
-{
-  return {Ci[0] + dl * h.P11,
-          Ci[1] + dl * h.P12,
-          Ci[2],
-          Ci[3] + dl * h.P12,
-          Ci[4] + dl * h.P22,
-          Ci[5],
-          Ci[6],
-          Ci[7],
-          Ci[8] + dl * h.P66};
-}
-
 /// The stress of the return at multiplier dl for the surface sbar:
-/// (C^-1 + dl P) s = C^-1 s_trial - dl sbar p.
+/// (C^-1 + dl P) s = C^-1 s_trial - dl sbar p, with C^-1 and P block
+/// diagonal (normal 2x2, shear 1x1; Ci row-major 3x3).
 void stress_at(const HoffmanPlaneStress& h, const double Ci[9], const double tr[3], double dl,
                double sb, double s[3])
 {
-  double b[3];
-  for (int i = 0; i < 3; ++i)
-    b[i] = Ci[3 * i] * tr[0] + Ci[3 * i + 1] * tr[1] + Ci[3 * i + 2] * tr[2];
-  b[0] -= dl * sb * h.p1;
-  b[1] -= dl * sb * h.p2;
-  double inv[9];
-  inverse3(return_matrix(h, Ci, dl), inv);
-  for (int i = 0; i < 3; ++i)
-    s[i] = inv[3 * i] * b[0] + inv[3 * i + 1] * b[1] + inv[3 * i + 2] * b[2];
+  const double a11 = Ci[0] + dl * h.P11, a12 = Ci[1] + dl * h.P12, a22 = Ci[4] + dl * h.P22;
+  const double b0 = Ci[0] * tr[0] + Ci[1] * tr[1] - dl * sb * h.p1;
+  const double b1 = Ci[3] * tr[0] + Ci[4] * tr[1] - dl * sb * h.p2;
+  const double det = a11 * a22 - a12 * a12;
+  s[0] = (a22 * b0 - a12 * b1) / det;
+  s[1] = (a11 * b1 - a12 * b0) / det;
+  s[2] = Ci[8] * tr[2] / (Ci[8] + dl * h.P66);
 }
 
 /// For a fixed surface sbar: the multiplier dl >= 0 that returns the trial
@@ -259,12 +224,17 @@ ReturnResult hoffman_return(const HoffmanPlaneStress& h, const Stiffness2D& Q,
     return r;
   }
   r.plastic = true;
-  double Ci[9];
-  if (!inverse3(Q, Ci))
+  // Q in material axes has no normal-shear coupling (orthotropy): the
+  // compliance and the return matrices C^-1 + dl P are block diagonal
+  // (normal 2x2, shear 1x1).
+  const double qdet = Q[0] * Q[4] - Q[1] * Q[3];
+  if (Q[2] != 0 || Q[5] != 0 || Q[6] != 0 || Q[7] != 0 || !(qdet > 0) || !(Q[8] > 0))
   {
     r.converged = false;
     return r;
   }
+  const double c11 = Q[4] / qdet, c12 = -Q[1] / qdet, c22 = Q[0] / qdet, c66 = 1 / Q[8];
+  const double Ci[9] = {c11, c12, 0, c12, c22, 0, 0, 0, c66};
   // Unknowns x = (s11, s22, s12, lambda, kappa); residuals scaled to O(1):
   //   r_s = [C^-1 (s - s_trial) + lambda n] / e_scale     (n = P s + sbar p)
   //   r_f = Phi(s, sbar(kappa))
@@ -281,8 +251,9 @@ ReturnResult hoffman_return(const HoffmanPlaneStress& h, const Stiffness2D& Q,
     for (int i = 0; i < 3; ++i)
       n[i] = Ps[i] + sb * pv[i];
     const double d0 = x[0] - tr[0], d1 = x[1] - tr[1], d2 = x[2] - tr[2];
-    for (int i = 0; i < 3; ++i)
-      res[i] = (Ci[3 * i] * d0 + Ci[3 * i + 1] * d1 + Ci[3 * i + 2] * d2 + x[3] * n[i]) * inv_e;
+    res[0] = (c11 * d0 + c12 * d1 + x[3] * n[0]) * inv_e;
+    res[1] = (c12 * d0 + c22 * d1 + x[3] * n[1]) * inv_e;
+    res[2] = (c66 * d2 + x[3] * n[2]) * inv_e;
     res[3] = 0.5 * (x[0] * Ps[0] + x[1] * Ps[1] + x[2] * Ps[2]) +
              sb * (x[0] * pv[0] + x[1] * pv[1]) - sb * sb;
     res[4] = ((x[4] - st.kappa) * sb * soft.ft - x[3] * (x[0] * n[0] + x[1] * n[1] + x[2] * n[2])) *
@@ -322,31 +293,36 @@ ReturnResult hoffman_return(const HoffmanPlaneStress& h, const Stiffness2D& Q,
     // (Residuals unscaled here: res holds the scaled ones.)
     const double rs[3] = {res[0] * e_scale, res[1] * e_scale, res[2] * e_scale};
     const double rf = res[3], rk = res[4] * soft.ft * e_scale;
-    double Ai[9];
-    if (!inverse3(return_matrix(h, Ci, dl), Ai))
+    const double a11 = c11 + dl * h.P11, a12 = c12 + dl * h.P12, a22 = c22 + dl * h.P22,
+                 a66 = c66 + dl * h.P66, adet = a11 * a22 - a12 * a12;
+    if (!(adet > 0) || !(a66 > 0))
       break;
+    const double i11 = a22 / adet, i12 = -a12 / adet, i22 = a11 / adet, i66 = 1 / a66;
+    auto Ainv = [&](const double* b3, double* out)
+    {
+      out[0] = i11 * b3[0] + i12 * b3[1];
+      out[1] = i12 * b3[0] + i22 * b3[1];
+      out[2] = i66 * b3[2];
+    };
     const double c[3] = {dl * dsb * pv[0], dl * dsb * pv[1], 0.0};
     const double g[3] = {-dl * (2 * Ps[0] + sb * pv[0]), -dl * (2 * Ps[1] + sb * pv[1]),
                          -dl * 2 * Ps[2]};
     const double e = dsb * (sp - 2 * sb), m = -sn;
     const double q = sb * soft.ft + (kappa - st.kappa) * dsb * soft.ft - dl * dsb * sp;
     double u[3], v[3], w[3];
-    for (int i = 0; i < 3; ++i)
-    {
-      u[i] = Ai[3 * i] * n[0] + Ai[3 * i + 1] * n[1] + Ai[3 * i + 2] * n[2];
-      v[i] = Ai[3 * i] * c[0] + Ai[3 * i + 1] * c[1] + Ai[3 * i + 2] * c[2];
-      w[i] = Ai[3 * i] * rs[0] + Ai[3 * i + 1] * rs[1] + Ai[3 * i + 2] * rs[2];
-    }
+    Ainv(n, u);
+    Ainv(c, v);
+    Ainv(rs, w);
     auto dot = [](const double* a3, const double* b3)
     { return a3[0] * b3[0] + a3[1] * b3[1] + a3[2] * b3[2]; };
-    const double a11 = dot(n, u), a12 = dot(n, v) - e, a21 = dot(g, u) - m, a22 = dot(g, v) - q;
+    const double s11 = dot(n, u), s12 = dot(n, v) - e, s21 = dot(g, u) - m, s22 = dot(g, v) - q;
     const double b1 = rf - dot(n, w), b2 = rk - dot(g, w);
-    const double det = a11 * a22 - a12 * a21;
+    const double det = s11 * s22 - s12 * s21;
     if (!(std::abs(det) > 0))
       break;
     double dx[5];
-    dx[3] = (b1 * a22 - a12 * b2) / det;
-    dx[4] = (a11 * b2 - a21 * b1) / det;
+    dx[3] = (b1 * s22 - s12 * b2) / det;
+    dx[4] = (s11 * b2 - s21 * b1) / det;
     for (int i = 0; i < 3; ++i)
       dx[i] = -(w[i] + u[i] * dx[3] + v[i] * dx[4]);
     // Backtracking on the merit |r|^2, keeping lambda >= 0 and

@@ -132,7 +132,9 @@ struct ReturnSettings
 };
 
 /// Backward-Euler closest-point return for plane stress in material axes:
-/// Q the plane-stress stiffness (material axes, engineering shear), eps the
+/// Q the plane-stress stiffness (material axes, engineering shear; an
+/// orthotropic ply has no normal-shear coupling there, which the return
+/// uses: a Q with coupling gives converged = false), eps the
 /// total strain, st the state at the start of the step (updated on
 /// success), sig the stress out. Associative flow eps_p' = lambda dPhi/ds,
 /// kappa from sbar ft dkappa = s : deps_p, Newton-Raphson on the five
