@@ -121,7 +121,7 @@ RunSummary run(const model::Model& model, const RunOptions& options)
     // The columns of the issue first, then the parts of `dissipated`, then
     // the fracture energy of each bonded interface.
     std::string e = "step,time,dt,kinetic,strain,contact,dissipated,external_work,energy_error,"
-                    "damping,friction,fracture,topology";
+                    "damping,friction,fracture,topology,plastic";
     const auto& bonds = solver.bonds();
     std::vector<std::string> seen;
     for (std::size_t k = 0; k < bonds.num_interfaces(); ++k)
@@ -207,10 +207,10 @@ RunSummary run(const model::Model& model, const RunOptions& options)
     const auto& e = solver.energies();
     std::string erow = fmt::format(
         "{},{:.12g},{:.6g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.6g},{:.12g},{:.12g},"
-        "{:.12g},{:.12g}",
+        "{:.12g},{:.12g},{:.12g}",
         solver.station_step(), solver.station_time(), solver.last_dt(), e.kinetic, e.strain,
         e.contact, e.dissipated, e.external_work, e.error(), e.damping, e.friction, e.fracture,
-        e.topology);
+        e.topology, e.plastic);
     for (const double d : solver.bonds().dissipated())
       erow += fmt::format(",{:.12g}", d);
     energy.write(erow + "\n");
@@ -266,6 +266,15 @@ RunSummary run(const model::Model& model, const RunOptions& options)
     }
     // A run that ends while its energy error is above the limit has blown up
     // too, however few steps it had.
+    if (const auto& why = solver.material_failure(); !why.empty())
+    {
+      sum.status = "diverged";
+      sum.diverged_at_step = solver.station_step();
+      sum.message = fmt::format("{}: run stopped at step {} (t = {:.6g} s): {}; results up to the "
+                                "last good output were kept",
+                                model.file, solver.station_step(), ts, why);
+      break;
+    }
     if (!finite || above >= blowup_persistence || (last && above > 0))
     {
       sum.status = "diverged";

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <tuple>
 
 namespace fdem::element
@@ -57,6 +58,93 @@ void Tri3PlaneStress::build(std::span<const double> x, std::span<const std::int3
   }
   uniform_ = std::all_of(section_.begin(), section_.end(), [](std::int32_t v) { return v == 0; });
   schedule_ = make_block_schedule(conn_, 3, num_nodes_, block_size);
+  build_failure(source);
+}
+
+void Tri3PlaneStress::build_failure(const std::string& source)
+{
+  fdata_.assign(sections_.size(), {});
+  has_failure_ = false;
+  for (std::size_t k = 0; k < sections_.size(); ++k)
+  {
+    const auto& sf = sections_[k].failure;
+    if (!sf.enabled)
+      continue;
+    if (const auto why = material::hoffman_problem(sf.strengths); !why.empty())
+      throw InputError(fmt::format("{}: part '{}': {}", source, sections_[k].name, why));
+    auto& d = fdata_[k];
+    d.enabled = true;
+    d.h = material::hoffman_plane_stress(sf.strengths);
+    d.Qm = sf.Qm;
+    const double a = sf.angle_deg * std::numbers::pi / 180;
+    d.c = std::cos(a), d.s = std::sin(a);
+    d.ft_fibre = sf.strengths.Xt, d.ft_matrix = sf.strengths.Yt;
+    d.Gf_fibre = sf.Gf_fibre, d.Gf_matrix = sf.Gf_matrix;
+    has_failure_ = true;
+  }
+  const auto ne = static_cast<std::size_t>(size());
+  lc_.clear();
+  state_ = {};
+  bad_return_.clear();
+  if (!has_failure_)
+    return;
+  lc_.resize(ne);
+  for (std::size_t e = 0; e < ne; ++e)
+  {
+    const auto& sec = sections_[section_[e]];
+    lc_[e] = std::sqrt(geom_[5 * e + 4] / sec.thickness); // eq (20): sqrt(A)
+    if (!sec.failure.enabled)
+      continue;
+    // The local softening law must not snap back in this element.
+    material::ElasticMaterial m;
+    m.E1 = sec.failure.E1, m.E2 = sec.failure.E2, m.G12 = sec.failure.G12;
+    const auto st = material::complete_strengths(sec.failure.strengths);
+    for (const auto mode : {material::FailureMode::fibre, material::FailureMode::matrix})
+    {
+      const double Gf =
+          mode == material::FailureMode::fibre ? sec.failure.Gf_fibre : sec.failure.Gf_matrix;
+      const double lmax = material::max_band_width(m, st, mode, Gf);
+      if (!(lc_[e] < lmax))
+        throw InputError(fmt::format(
+            "{}: part '{}': element {} has the band width sqrt(A) = {:.4g} mm, above the largest "
+            "{:.4g} mm for which the {} softening (fracture energy {:g} N/mm) does not snap back; "
+            "refine the mesh there or raise the fracture energy",
+            source, sec.name, e, lc_[e], lmax,
+            mode == material::FailureMode::fibre ? "fibre" : "matrix", Gf));
+    }
+  }
+  state_.eps_p.assign(3 * ne, 0.0);
+  state_.kappa.assign(ne, 0.0);
+  state_.kappa_u.assign(ne, 0.0);
+  state_.mode.assign(ne, 0);
+  state_.failed.assign(ne, 0);
+}
+
+void Tri3PlaneStress::inherit_failure_state(const FailureState& old,
+                                            std::span<const std::int32_t> parent)
+{
+  if (!has_failure_)
+    return;
+  for (std::size_t e = 0; e < parent.size() && e < state_.kappa.size(); ++e)
+  {
+    const std::int32_t p = parent[e];
+    if (p < 0 || static_cast<std::size_t>(p) >= old.kappa.size())
+      continue;
+    for (int k = 0; k < 3; ++k)
+      state_.eps_p[3 * e + k] = old.eps_p[3 * p + k];
+    state_.kappa[e] = old.kappa[p];
+    state_.mode[e] = old.mode[p];
+    state_.failed[e] = old.failed[p];
+    // kappa_u depends on the band width of the element itself.
+    if (old.kappa_u[p] > 0)
+    {
+      const SectionFailureData& d = fdata_[section_[e]];
+      const bool fibre = state_.mode[e] == static_cast<std::uint8_t>(material::FailureMode::fibre);
+      state_.kappa_u[e] = material::softening_for(fibre ? d.ft_fibre : d.ft_matrix,
+                                                  fibre ? d.Gf_fibre : d.Gf_matrix, lc_[e])
+                              .kappa_u;
+    }
+  }
 }
 
 namespace
@@ -121,15 +209,185 @@ double tri3_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __restr
   }
   return energy;
 }
+
+/// The stress of one element of a section with a failure model: strain to
+/// material axes, Hoffman return (first yield picks the mode and its law),
+/// stress back to global axes. Returns the elastic strain energy density
+/// times the volume (with Energy) and adds the dissipation.
+struct FailureContext
+{
+  const SectionFailureData* fd;
+  FailureState* st;
+  const double* lc;
+  double dissipation = 0;
+  std::int32_t bad = -1;
+  double bad_stress[3] = {0, 0, 0};
+};
+
+inline void failure_stress(FailureContext& ctx, const SectionFailureData& d, std::int32_t e,
+                           double vol, double exx, double eyy, double gxy, double& sxx, double& syy,
+                           double& sxy, double& w)
+{
+  FailureState& st = *ctx.st;
+  const double c = d.c, s = d.s, cc = c * c, ss = s * s, cs = c * s;
+  const double eps[3] = {cc * exx + ss * eyy + cs * gxy, ss * exx + cc * eyy - cs * gxy,
+                         2 * cs * (eyy - exx) + (cc - ss) * gxy};
+  double* ep = &st.eps_p[3 * static_cast<std::size_t>(e)];
+  double sm[3] = {0, 0, 0};
+  if (st.failed[e])
+  {
+    ep[0] = eps[0], ep[1] = eps[1], ep[2] = eps[2];
+  }
+  else
+  {
+    const auto& Q = d.Qm;
+    const double ee[3] = {eps[0] - ep[0], eps[1] - ep[1], eps[2] - ep[2]};
+    for (int i = 0; i < 3; ++i)
+      sm[i] = Q[3 * i] * ee[0] + Q[3 * i + 1] * ee[1] + Q[3 * i + 2] * ee[2];
+    if (st.kappa_u[e] == 0 && material::hoffman_phi(d.h, sm, 1.0) > 0)
+    {
+      // First yield: the mode of this stress sets the softening law.
+      const auto mode = material::failure_mode(d.h, sm);
+      st.mode[e] = static_cast<std::uint8_t>(mode);
+      const bool fibre = mode == material::FailureMode::fibre;
+      st.kappa_u[e] = material::softening_for(fibre ? d.ft_fibre : d.ft_matrix,
+                                              fibre ? d.Gf_fibre : d.Gf_matrix, ctx.lc[e])
+                          .kappa_u;
+    }
+    if (st.kappa_u[e] > 0)
+    {
+      const bool fibre = st.mode[e] == static_cast<std::uint8_t>(material::FailureMode::fibre);
+      const material::Softening soft{fibre ? d.ft_fibre : d.ft_matrix, st.kappa_u[e]};
+      material::PlasticState ps;
+      ps.eps_p[0] = ep[0], ps.eps_p[1] = ep[1], ps.eps_p[2] = ep[2];
+      ps.kappa = st.kappa[e];
+      double sr[3];
+      const auto r = material::hoffman_return(d.h, d.Qm, soft, eps, ps, sr);
+      if (!r.converged)
+      {
+        if (ctx.bad < 0)
+        {
+          ctx.bad = e;
+          std::copy(sm, sm + 3, ctx.bad_stress);
+        }
+      }
+      else if (r.plastic)
+      {
+        ep[0] = ps.eps_p[0], ep[1] = ps.eps_p[1], ep[2] = ps.eps_p[2];
+        st.kappa[e] = ps.kappa;
+        st.failed[e] = r.failed ? 1 : 0;
+        ctx.dissipation += vol * r.dissipation;
+        std::copy(sr, sr + 3, sm);
+      }
+    }
+  }
+  w = 0.5 * vol * (sm[0] * (eps[0] - ep[0]) + sm[1] * (eps[1] - ep[1]) + sm[2] * (eps[2] - ep[2]));
+  sxx = cc * sm[0] + ss * sm[1] - 2 * cs * sm[2];
+  syy = ss * sm[0] + cc * sm[1] + 2 * cs * sm[2];
+  sxy = cs * (sm[0] - sm[1]) + (cc - ss) * sm[2];
+}
+
+/// tri3_forces for element sets with failure models: sections without one
+/// are elastic, the others go through failure_stress.
+template <bool Energy, bool Finite>
+double tri3_forces_failure(std::int32_t e0, std::int32_t e1, const std::int32_t* __restrict conn,
+                           const double* __restrict geom, const std::int32_t* __restrict sec,
+                           const double* __restrict qtab, const double* __restrict u,
+                           double* __restrict f, FailureContext& ctx)
+{
+  double energy = 0;
+  for (std::int32_t e = e0; e < e1; ++e)
+  {
+    const std::int32_t n0 = conn[3 * e], n1 = conn[3 * e + 1], n2 = conn[3 * e + 2];
+    const double* g = geom + 5 * static_cast<std::size_t>(e);
+    const double b0 = g[0], b1 = g[1], b2 = -g[0] - g[1];
+    const double c0 = g[2], c1 = g[3], c2 = -g[2] - g[3];
+    const double vol = g[4];
+    const double ux0 = u[2 * n0], uy0 = u[2 * n0 + 1];
+    const double ux1 = u[2 * n1], uy1 = u[2 * n1 + 1];
+    const double ux2 = u[2 * n2], uy2 = u[2 * n2 + 1];
+    const double hxx = b0 * ux0 + b1 * ux1 + b2 * ux2, hxy = c0 * ux0 + c1 * ux1 + c2 * ux2;
+    const double hyx = b0 * uy0 + b1 * uy1 + b2 * uy2, hyy = c0 * uy0 + c1 * uy1 + c2 * uy2;
+    double exx = hxx, eyy = hyy, gxy = hxy + hyx;
+    if constexpr (Finite)
+    {
+      exx += 0.5 * (hxx * hxx + hyx * hyx);
+      eyy += 0.5 * (hxy * hxy + hyy * hyy);
+      gxy += hxx * hxy + hyx * hyy;
+    }
+    double sxx, syy, sxy, w;
+    const SectionFailureData& d = ctx.fd[sec[e]];
+    if (d.enabled)
+      failure_stress(ctx, d, e, vol, exx, eyy, gxy, sxx, syy, sxy, w);
+    else
+    {
+      const double* q = qtab + 6 * sec[e];
+      sxx = q[0] * exx + q[1] * eyy + q[2] * gxy;
+      syy = q[1] * exx + q[3] * eyy + q[4] * gxy;
+      sxy = q[2] * exx + q[4] * eyy + q[5] * gxy;
+      w = 0.5 * vol * (sxx * exx + syy * eyy + sxy * gxy);
+    }
+    if constexpr (Energy)
+      energy += w;
+    double pxx = vol * sxx, pxy = vol * sxy, pyx = vol * sxy, pyy = vol * syy;
+    if constexpr (Finite)
+    {
+      pxx = vol * ((1 + hxx) * sxx + hxy * sxy), pxy = vol * ((1 + hxx) * sxy + hxy * syy);
+      pyx = vol * (hyx * sxx + (1 + hyy) * sxy), pyy = vol * (hyx * sxy + (1 + hyy) * syy);
+    }
+    f[2 * n0] += pxx * b0 + pxy * c0;
+    f[2 * n0 + 1] += pyx * b0 + pyy * c0;
+    f[2 * n1] += pxx * b1 + pxy * c1;
+    f[2 * n1 + 1] += pyx * b1 + pyy * c1;
+    f[2 * n2] += pxx * b2 + pxy * c2;
+    f[2 * n2 + 1] += pyx * b2 + pyy * c2;
+  }
+  return energy;
+}
 } // namespace
 
 void Tri3PlaneStress::add_internal_forces(std::span<const double> u, std::span<double> f,
-                                          bool energy, std::span<double> energy_slot) const
+                                          bool energy, std::span<double> energy_slot,
+                                          std::span<double> dissipation_slot) const
 {
   const std::int32_t ne = size();
   const std::int32_t bs = schedule_.block_size;
   const int ncol = schedule_.num_colours();
   double e_local = 0;
+  if (has_failure_)
+  {
+    FailureContext ctx{fdata_.data(), &state_, lc_.data()};
+    for (int c = 0; c < ncol; ++c)
+    {
+      const std::int32_t b0 = schedule_.colour_offsets[c], b1 = schedule_.colour_offsets[c + 1];
+#pragma omp for schedule(static)
+      for (std::int32_t i = b0; i < b1; ++i)
+      {
+        const std::int32_t blk = schedule_.blocks[i];
+        const std::int32_t e0 = blk * bs, e1 = std::min(ne, e0 + bs);
+        auto* kernel =
+            energy
+                ? (finite_ ? tri3_forces_failure<true, true> : tri3_forces_failure<true, false>)
+                : (finite_ ? tri3_forces_failure<false, true> : tri3_forces_failure<false, false>);
+        e_local += kernel(e0, e1, conn_.data(), geom_.data(), section_.data(), qtab_.data(),
+                          u.data(), f.data(), ctx);
+      }
+    }
+    if (energy)
+      energy_slot[omp_get_thread_num()] += e_local;
+    if (!dissipation_slot.empty())
+      dissipation_slot[omp_get_thread_num()] += ctx.dissipation;
+    if (ctx.bad >= 0)
+    {
+#pragma omp critical(fdem_failure_message)
+      if (bad_return_.empty())
+        bad_return_ = fmt::format(
+            "element {}: the Hoffman return mapping did not converge (trial stress in material "
+            "axes {:.6g}, {:.6g}, {:.6g} MPa)",
+            ctx.bad, ctx.bad_stress[0], ctx.bad_stress[1], ctx.bad_stress[2]);
+    }
+    return;
+  }
   for (int c = 0; c < ncol; ++c)
   {
     const std::int32_t b0 = schedule_.colour_offsets[c], b1 = schedule_.colour_offsets[c + 1];
@@ -179,8 +437,11 @@ double Tri3PlaneStress::strain_energy(std::span<const double> u) const
   std::vector<double> f(u.size(), 0.0);
   double e = 0;
   std::span<double> slot(&e, 1);
-  // Outside a parallel region the omp for runs serially on thread 0.
+  // Outside a parallel region the omp for runs serially on thread 0. The
+  // failure state must not advance: evaluate on a copy.
+  const FailureState saved = state_;
   add_internal_forces(u, f, true, slot);
+  state_ = saved;
   return e;
 }
 
@@ -282,9 +543,27 @@ void Tri3PlaneStress::strain_stress(std::span<const double> u, std::span<double>
     const double eyy = hyy + (finite_ ? 0.5 * (hxy * hxy + hyy * hyy) : 0.0);
     const double gxy = hxy + hyx + (finite_ ? hxx * hxy + hyx * hyy : 0.0);
     const double* q = &qtab_[6 * section_[e]];
-    const double sxx = q[0] * exx + q[1] * eyy + q[2] * gxy;
-    const double syy = q[1] * exx + q[3] * eyy + q[4] * gxy;
-    const double sxy = q[2] * exx + q[4] * eyy + q[5] * gxy;
+    double sxx = q[0] * exx + q[1] * eyy + q[2] * gxy;
+    double syy = q[1] * exx + q[3] * eyy + q[4] * gxy;
+    double sxy = q[2] * exx + q[4] * eyy + q[5] * gxy;
+    if (has_failure_ && fdata_[section_[e]].enabled)
+    {
+      // The stress of the current failure state: Qm (eps - eps_p) in
+      // material axes (0 once failed), rotated to global axes.
+      const auto& d = fdata_[section_[e]];
+      const double cc = d.c * d.c, ss = d.s * d.s, cs = d.c * d.s;
+      const double* ep = &state_.eps_p[3 * static_cast<std::size_t>(e)];
+      const double ee[3] = {cc * exx + ss * eyy + cs * gxy - ep[0],
+                            ss * exx + cc * eyy - cs * gxy - ep[1],
+                            2 * cs * (eyy - exx) + (cc - ss) * gxy - ep[2]};
+      double sm[3] = {0, 0, 0};
+      if (!state_.failed[e])
+        for (int i = 0; i < 3; ++i)
+          sm[i] = d.Qm[3 * i] * ee[0] + d.Qm[3 * i + 1] * ee[1] + d.Qm[3 * i + 2] * ee[2];
+      sxx = cc * sm[0] + ss * sm[1] - 2 * cs * sm[2];
+      syy = ss * sm[0] + cc * sm[1] + 2 * cs * sm[2];
+      sxy = cs * (sm[0] - sm[1]) + (cc - ss) * sm[2];
+    }
     // Cauchy stress sigma = F S F^T / J.
     const double F[2][2] = {{finite_ ? 1 + hxx : 1.0, finite_ ? hxy : 0.0},
                             {finite_ ? hyx : 0.0, finite_ ? 1 + hyy : 1.0}};
@@ -309,7 +588,10 @@ std::size_t Tri3PlaneStress::memory_bytes() const
 {
   return conn_.capacity() * sizeof(std::int32_t) + geom_.capacity() * sizeof(double) +
          section_.capacity() * sizeof(std::int32_t) + qtab_.capacity() * sizeof(double) +
-         schedule_.memory_bytes();
+         schedule_.memory_bytes() + lc_.capacity() * sizeof(double) +
+         (state_.eps_p.capacity() + state_.kappa.capacity() + state_.kappa_u.capacity()) *
+             sizeof(double) +
+         state_.mode.capacity() + state_.failed.capacity();
 }
 
 } // namespace fdem::element

@@ -12,6 +12,7 @@
 
 #include "element/block_schedule.h"
 #include "material/elastic_material.h"
+#include "material/hoffman.h"
 
 #include <cstdint>
 #include <span>
@@ -21,13 +22,47 @@
 namespace fdem::element
 {
 
-/// Elastic section: stiffness in global axes, density, thickness.
+/// Intra-ply failure of a section (paper section 6): the Hoffman criterion
+/// with fracture-energy softening of material/hoffman.h, in the ply's
+/// material axes.
+struct SectionFailure
+{
+  bool enabled = false;
+  material::Strengths strengths;
+  double angle_deg = 0;               ///< fibre direction from the global x axis
+  material::Stiffness2D Qm{};         ///< plane-stress stiffness in material axes
+  double E1 = 0, E2 = 0, G12 = 0;     ///< for the snap-back limits
+  double Gf_fibre = 0, Gf_matrix = 0; ///< fracture energies, N/mm
+};
+
+/// Section: stiffness in global axes, density, thickness, failure model.
 struct Section
 {
   std::string name;
   material::Stiffness2D Q{}; ///< global-axes plane-stress stiffness
   double rho = 0;
   double thickness = 0;
+  SectionFailure failure;
+};
+
+/// Per-element state of the failure model (flat arrays, material axes).
+struct FailureState
+{
+  std::vector<double> eps_p;        ///< plastic strain, 3 per element (11, 22, 12 engineering)
+  std::vector<double> kappa;        ///< softening parameter
+  std::vector<double> kappa_u;      ///< its final value (0 until the element first yields)
+  std::vector<std::uint8_t> mode;   ///< material::FailureMode chosen at first yield
+  std::vector<std::uint8_t> failed; ///< 1: softening exhausted, no stress
+};
+
+/// A section's failure model, precomputed for the kernel (material axes).
+struct SectionFailureData
+{
+  bool enabled = false;
+  material::HoffmanPlaneStress h;
+  material::Stiffness2D Qm{};
+  double c = 1, s = 0; ///< cos, sin of the ply angle
+  double ft_fibre = 0, ft_matrix = 0, Gf_fibre = 0, Gf_matrix = 0;
 };
 
 /// Result of the stable time step search.
@@ -66,8 +101,23 @@ public:
   /// f += f_int(u) (nonlinear in u, see above). Must be called by every thread of an enclosing
   /// OpenMP parallel region (or outside any, then serially). With `energy`, each thread adds its
   /// share of the strain energy 1/2 u.K.u to energy_slot[omp_get_thread_num()].
+  /// With a failure model the stress update advances the elements' failure state (call it once
+  /// per step) and each thread adds the energy it dissipates to dissipation_slot[thread].
   void add_internal_forces(std::span<const double> u, std::span<double> f, bool energy,
-                           std::span<double> energy_slot) const;
+                           std::span<double> energy_slot,
+                           std::span<double> dissipation_slot = {}) const;
+
+  /// True when some section has a failure model.
+  bool has_failure() const { return has_failure_; }
+  const FailureState& failure_state() const { return state_; }
+  /// Band width l_c = sqrt(A) of each element (eq 20), mm.
+  double band_width(std::int32_t e) const { return lc_[e]; }
+  /// Empty, or the message of the first return mapping that did not
+  /// converge (element, stress) since the last call to clear_failure_message().
+  const std::string& failure_message() const { return bad_return_; }
+  /// After a topology change: element e takes the failure state of element
+  /// parent[e] of the set `old` (-1: a fresh state).
+  void inherit_failure_state(const FailureState& old, std::span<const std::int32_t> parent);
 
   /// Strain energy 1/2 sum V S:E (serial; for tests and output).
   double strain_energy(std::span<const double> u) const;
@@ -88,6 +138,8 @@ public:
   std::size_t memory_bytes() const;
 
 private:
+  void build_failure(const std::string& source);
+
   std::int32_t num_nodes_ = 0;
   std::vector<std::int32_t> conn_;    ///< 3 per element
   std::vector<double> geom_;          ///< 5 per element: dN0/dx, dN1/dx, dN0/dy, dN1/dy, V
@@ -96,7 +148,12 @@ private:
   std::vector<Section> sections_;
   BlockSchedule schedule_;
   bool uniform_ = false; ///< every element has section 0 (kernel fast path)
-  bool finite_ = true;   ///< total Lagrangian kinematics (else small strain)
+  bool has_failure_ = false;
+  std::vector<double> lc_;         ///< band width per element (failure models only)
+  mutable FailureState state_;     ///< advanced by each force evaluation
+  mutable std::string bad_return_; ///< first non-converged return
+  std::vector<SectionFailureData> fdata_;
+  bool finite_ = true; ///< total Lagrangian kinematics (else small strain)
 };
 
 } // namespace fdem::element

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 namespace fdem::solver
 {
@@ -40,7 +41,7 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   f_.assign(nd, 0.0);
   load_prev_.assign(model.loads.size(), 0.0);
   react_prev_.assign(model.constraints.size(), 0.0);
-  slots_.assign(3 * static_cast<std::size_t>(threads_), 0.0);
+  slots_.assign(4 * static_cast<std::size_t>(threads_), 0.0);
   dt_user_ = model.time.dt;
   rebuild_mesh_data();
   // Bonds are found once, on the undeformed mesh; topology changes keep them.
@@ -195,11 +196,12 @@ void ExplicitSolver::step(double t_stop)
   const std::span<double> s_strain(slots_.data(), threads_);
   double* s_kin = slots_.data() + threads_;
   double* s_diss = slots_.data() + 2 * threads_;
+  const std::span<double> s_plastic(slots_.data() + 3 * threads_, threads_);
 
 #pragma omp parallel num_threads(threads_) if (threads_ > 1)
   {
     // Internal forces and the strain energy at u_n (per-thread slots).
-    elements_.add_internal_forces(u_, f_, true, s_strain);
+    elements_.add_internal_forces(u_, f_, true, s_strain, s_plastic);
 
 #pragma omp single
     {
@@ -294,15 +296,16 @@ void ExplicitSolver::step(double t_stop)
     s_diss[tid] = diss;
   }
 
-  double strain = 0, kin = k_correction, diss = 0;
+  double strain = 0, kin = k_correction, diss = 0, plastic = 0;
   for (int t = 0; t < threads_; ++t)
-    strain += s_strain[t], kin += s_kin[t], diss += s_diss[t];
+    strain += s_strain[t], kin += s_kin[t], diss += s_diss[t], plastic += s_plastic[t];
   energy_.strain = strain;
   energy_.kinetic = kin;
   energy_.damping += diss;
   energy_.friction += friction;
   energy_.fracture += fracture;
-  energy_.dissipated += diss + friction + fracture;
+  energy_.plastic += plastic;
+  energy_.dissipated += diss + friction + fracture + plastic;
   energy_.peak = std::max(energy_.peak, kin + strain);
   station_time_ = tn;
   station_step_ = step_;
@@ -340,7 +343,15 @@ void ExplicitSolver::split_cell_at_centroid(std::int32_t c)
   section_.insert(section_.end(), {s, s});
   body_.insert(body_.end(), {body_[c], body_[c]});
   node_body_.push_back(body_[c]);
+  const auto old_state = elements_.failure_state();
   rebuild_mesh_data();
+  {
+    // The three children keep the parent's failure state.
+    std::vector<std::int32_t> parent(section_.size());
+    std::iota(parent.begin(), parent.end(), 0);
+    parent[parent.size() - 2] = parent[parent.size() - 1] = c;
+    elements_.inherit_failure_state(old_state, parent);
+  }
   choose_dt();
   double ke_after = 0;
   for (auto n : {n0, n1, n2, nn})

@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace fdem::solver
@@ -20,11 +21,12 @@ struct Energies
   double kinetic = 0;       ///< 1/2 v_n.M.v_n with v_n from eq (10)
   double strain = 0;        ///< 1/2 u_n.K.u_n
   double contact = 0;       ///< penalty energy stored in contacts and bonds
-  double dissipated = 0;    ///< all losses: damping + friction + fracture + topology
+  double dissipated = 0;    ///< all losses: damping + friction + fracture + topology + plastic
   double damping = 0;       ///< by mass-proportional damping
   double friction = 0;      ///< by Coulomb slip in contacts
   double fracture = 0;      ///< by bond damage (per interface: bonds().dissipated())
   double topology = 0;      ///< kinetic energy lost to mass re-lumping at topology changes
+  double plastic = 0;       ///< by intra-ply softening (Hoffman plasticity, paper section 6)
   double external_work = 0; ///< work of loads and prescribed motions (trapezoidal in u)
   double initial = 0;       ///< E0 = kinetic + strain at t = 0
   double peak = 0;          ///< largest kinetic + strain so far
@@ -76,6 +78,9 @@ public:
   const element::Tri3PlaneStress& elements() const { return elements_; }
   const contact::PenaltyContact2D& contact() const { return contact_; }
   const contact::BondedInterfaces2D& bonds() const { return bonds_; }
+  /// Empty, or why a material return mapping failed (element, stress):
+  /// the run cannot go on.
+  const std::string& material_failure() const { return elements_.failure_message(); }
   /// Body of every node.
   std::span<const std::int32_t> node_body() const { return node_body_; }
   std::span<const double> coordinates() const { return x_; }

@@ -8,10 +8,10 @@ Checks (see docs/output.md):
     *.part file is left;
   * run.json parses, has the documented keys and the expected status
     ("diverged" also needs diverged_at_step and message);
-  * energy.csv has the documented header (13 columns, then one
+  * energy.csv has the documented header (14 columns, then one
     fracture.<interface> column per bonded interface), every row is finite,
     steps increase, and dissipated = damping + friction + fracture +
-    topology; history.csv has "step,time", 6 columns per probe, then
+    topology + plastic; history.csv has "step,time", 6 columns per probe, then
     R.<group>.x, R.<group>.y pairs, and finite rows; both have run.json's
     history_rows rows;
   * results.h5 opens with h5py, every dataset is finite, every /step/<i>
@@ -38,7 +38,7 @@ import numpy as np
 
 ENERGY_HEADER = [
     "step", "time", "dt", "kinetic", "strain", "contact", "dissipated", "external_work",
-    "energy_error", "damping", "friction", "fracture", "topology",
+    "energy_error", "damping", "friction", "fracture", "topology", "plastic",
 ]
 RUN_JSON_KEYS = [
     "version", "model", "title", "status", "steps", "end_time", "wall_time_s",
@@ -217,9 +217,9 @@ def check(out_dir, status, probes=None):
         for r in erows:
             if len(r) == len(ehead) and all(finite_number(v) for v in r):
                 v = dict(zip(ehead, map(float, r)))
-                parts = v["damping"] + v["friction"] + v["fracture"] + v["topology"]
+                parts = v["damping"] + v["friction"] + v["fracture"] + v["topology"] + v["plastic"]
                 if not c.expect(abs(parts - v["dissipated"]) <= 1e-9 * max(1.0, abs(v["dissipated"])),
-                                f"energy.csv: step {r[0]}: damping + friction + fracture + topology "
+                                f"energy.csv: step {r[0]}: damping + friction + fracture + topology + plastic "
                                 f"= {parts} is not dissipated = {v['dissipated']}"):
                     break
     hhead, hrows = read_csv(c, os.path.join(out_dir, "history.csv"))

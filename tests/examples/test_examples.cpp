@@ -101,7 +101,7 @@ TEST(Examples, BeamImpact)
   const auto en = opt.out_dir / "energy.csv";
   const double D = column(en, "dissipated").back(), fr = column(en, "fracture").back();
   const double parts = column(en, "damping").back() + column(en, "friction").back() + fr +
-                       column(en, "topology").back();
+                       column(en, "topology").back() + column(en, "plastic").back();
   double per_interface = 0;
   for (const char* k : {"fracture.ply1-ply2", "fracture.ply2-ply3", "fracture.ply3-ply4"})
     per_interface += column(en, k).back();

@@ -1,0 +1,213 @@
+// The Hoffman failure model inside the triangle element set and the
+// solver: rotation to the ply axes, the state update per element, the
+// dissipation in the energy audit.
+#include "core/error.h"
+#include "element/tri3_plane_stress.h"
+#include "mesh/mesh.h"
+#include "solver/explicit_solver.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "model_builder.h"
+
+using namespace fdem;
+
+namespace
+{
+material::Strengths t300_strengths()
+{
+  material::Strengths s;
+  s.Xt = 1730, s.Xc = 1380, s.Yt = 66.5, s.Yc = 26.8, s.S12 = 133.7;
+  return s;
+}
+
+element::Section ply_section(double angle, bool failure, double Gf_matrix = 2.0)
+{
+  const auto mat = test::t300();
+  element::Section s;
+  s.name = "ply";
+  s.Q = material::rotate(material::plane_stress_stiffness(mat), angle);
+  s.rho = mat.rho;
+  s.thickness = 1;
+  if (failure)
+  {
+    s.failure.enabled = true;
+    s.failure.strengths = t300_strengths();
+    s.failure.angle_deg = angle;
+    s.failure.Qm = material::plane_stress_stiffness(mat);
+    s.failure.E1 = mat.E1, s.failure.E2 = mat.E2, s.failure.G12 = mat.G12;
+    s.failure.Gf_fibre = 40, s.failure.Gf_matrix = Gf_matrix;
+  }
+  return s;
+}
+
+/// u = G x for a 2x2 displacement gradient G.
+std::vector<double> linear_field(const mesh::Mesh& m, double gxx, double gxy, double gyx,
+                                 double gyy)
+{
+  std::vector<double> u(m.x.size());
+  for (std::int32_t n = 0; n < m.num_nodes(); ++n)
+  {
+    const double x = m.x[2 * n], y = m.x[2 * n + 1];
+    u[2 * n] = gxx * x + gxy * y;
+    u[2 * n + 1] = gyx * x + gyy * y;
+  }
+  return u;
+}
+} // namespace
+
+// Below first yield the failure section is the elastic section: same
+// forces, same stresses, for a 30 degree ply and a general strain (checks
+// the rotations to and from the ply axes against Qbar = T^T Q T).
+TEST(PlyFailure, ElasticBelowYieldEqualsElasticSection)
+{
+  const auto mesh = mesh::make_rectangle(2, 1, 4, 2);
+  for (const bool finite : {false, true})
+  {
+    element::Tri3PlaneStress a, b;
+    const std::vector<element::Section> sa = {ply_section(30, false)};
+    const std::vector<element::Section> sb = {ply_section(30, true)};
+    std::vector<std::int32_t> sec(mesh.num_cells(), 0);
+    a.build(mesh.x, mesh.cells, sec, sa, "test", finite);
+    b.build(mesh.x, mesh.cells, sec, sb, "test", finite);
+    ASSERT_TRUE(b.has_failure());
+    const auto u = linear_field(mesh, 1e-4, -2e-4, 3e-4, 2e-4);
+    std::vector<double> fa(u.size(), 0.0), fb(u.size(), 0.0);
+    double ea = 0, eb = 0, d = 0;
+    a.add_internal_forces(u, fa, true, std::span<double>(&ea, 1));
+    b.add_internal_forces(u, fb, true, std::span<double>(&eb, 1), std::span<double>(&d, 1));
+    double scale = 0;
+    for (double v : fa)
+      scale = std::max(scale, std::abs(v));
+    for (std::size_t i = 0; i < fa.size(); ++i)
+      EXPECT_NEAR(fa[i], fb[i], 1e-12 * scale) << i;
+    EXPECT_NEAR(ea, eb, 1e-12 * ea);
+    EXPECT_EQ(d, 0.0);
+    std::vector<double> eps(3 * mesh.num_cells()), siga(eps.size()), sigb(eps.size());
+    a.strain_stress(u, eps, siga);
+    b.strain_stress(u, eps, sigb);
+    for (std::size_t i = 0; i < siga.size(); ++i)
+      EXPECT_NEAR(siga[i], sigb[i], 1e-10 * (1 + std::abs(siga[i])));
+  }
+}
+
+// A 90 degree ply stretched homogeneously along x (transverse tension in
+// the ply axes) through yield and softening to failure: every element
+// follows the material point driven along the same strain path, the
+// dissipation is the volume times the point's, and the elements fail
+// together when the point does; afterwards they carry no stress.
+TEST(PlyFailure, HomogeneousStretchFollowsTheMaterialPoint)
+{
+  const auto mesh = mesh::make_rectangle(1, 0.5, 4, 2);
+  element::Tri3PlaneStress el;
+  const std::vector<element::Section> secs = {ply_section(90, true)};
+  std::vector<std::int32_t> sec(mesh.num_cells(), 0);
+  el.build(mesh.x, mesh.cells, sec, secs, "test", false);
+  ASSERT_TRUE(el.has_failure());
+  const auto mat = test::t300();
+  const auto Qm = material::plane_stress_stiffness(mat);
+  const auto h = material::hoffman_plane_stress(t300_strengths());
+  double volume = 0;
+  for (std::int32_t e = 0; e < el.size(); ++e)
+    volume += el.volume(e);
+  const double lc = el.band_width(0);
+  const auto soft = material::softening_for(66.5, 2.0, lc);
+  material::PlasticState point;
+  double D = 0, D_point = 0;
+  bool failed = false;
+  const int n = 400;
+  const double e_end = 2 * 66.5 / mat.E2 + 1.5 * soft.kappa_u;
+  std::vector<double> eps(3 * mesh.num_cells()), sig(eps.size());
+  for (int k = 1; k <= n; ++k)
+  {
+    const double exx = e_end * k / n;
+    const auto u = linear_field(mesh, exx, 0, 0, 0);
+    std::vector<double> f(u.size(), 0.0);
+    double energy = 0;
+    el.add_internal_forces(u, f, true, std::span<double>(&energy, 1), std::span<double>(&D, 1));
+    // The point: ply axis 2 along x, so eps_22 = exx.
+    const double e_mat[3] = {0, exx, 0};
+    double s_point[3];
+    const auto r = material::hoffman_return(h, Qm, soft, e_mat, point, s_point);
+    ASSERT_TRUE(r.converged);
+    D_point += r.dissipation;
+    failed = failed || r.failed;
+    el.strain_stress(u, eps, sig);
+    for (std::int32_t e = 0; e < el.size(); ++e)
+    {
+      EXPECT_NEAR(sig[3 * e], s_point[1], 1e-9 * 66.5) << "step " << k << " element " << e;
+      EXPECT_NEAR(sig[3 * e + 1], s_point[0], 1e-9 * 66.5);
+      EXPECT_EQ(el.failure_state().failed[e] != 0, failed);
+    }
+  }
+  std::printf("dissipated %.9f N mm, volume x point %.9f, Gf/lc x volume %.9f\n", D,
+              volume * D_point, 2.0 / lc * volume);
+  EXPECT_TRUE(failed);
+  EXPECT_NEAR(D, volume * D_point, 1e-12 * D);
+  EXPECT_NEAR(D, 2.0 / lc * volume, 1e-9 * D);
+  EXPECT_TRUE(el.failure_message().empty());
+}
+
+// A band width above the snap-back limit is refused, naming the element,
+// its size and the largest allowed.
+TEST(PlyFailure, SnapBackRefused)
+{
+  const auto mesh = mesh::make_rectangle(4, 4, 1, 1); // sqrt(A) = 2.83 mm
+  element::Tri3PlaneStress el;
+  const std::vector<element::Section> secs = {ply_section(0, true, 0.2)};
+  std::vector<std::int32_t> sec(mesh.num_cells(), 0);
+  try
+  {
+    el.build(mesh.x, mesh.cells, sec, secs, "m.msh", false);
+    FAIL() << "no error";
+  }
+  catch (const InputError& e)
+  {
+    const std::string w = e.what();
+    EXPECT_NE(w.find("element 0 has the band width sqrt(A) = 2.828 mm"), std::string::npos) << w;
+    EXPECT_NE(w.find("matrix softening (fracture energy 0.2 N/mm)"), std::string::npos) << w;
+  }
+}
+
+// Through the solver: a 0 degree strip pulled along y (transverse tension)
+// at a constant velocity until an element row fails. The energy audit
+// closes with the plastic dissipation in it, and that dissipation is at
+// least Gf times the crack area it must at least pay for (a band of
+// failed elements across the strip).
+TEST(PlyFailure, PulledStripDissipatesInTheAudit)
+{
+  auto mesh = mesh::make_rectangle(1, 2, 4, 8);
+  auto m = test::model_on(std::move(mesh), test::t300());
+  m.sections[0] = ply_section(0, true, 2.0);
+  m.finite_strain = false;
+  test::fix_group(m, "bottom", 0);
+  test::fix_group(m, "bottom", 1);
+  for (auto n : m.mesh.find_group("top")->nodes)
+    m.constraints.push_back({2 * n + 1, model::ConstraintKind::velocity, 2000.0, 0, "top"});
+  m.mass_damping = 1e5;
+  solver::ExplicitSolver s(m);
+  long failed = 0;
+  while (s.station_time() < 3e-4 && failed == 0)
+  {
+    s.step();
+    failed = 0;
+    for (auto v : s.elements().failure_state().failed)
+      failed += v;
+  }
+  for (int i = 0; i < 2000; ++i)
+    s.step();
+  failed = 0;
+  for (auto v : s.elements().failure_state().failed)
+    failed += v;
+  std::printf("t %.3e s: %ld failed elements, plastic %.4e N mm (Gf x width x t = %.4e), energy "
+              "error %.2e\n",
+              s.station_time(), failed, s.energies().plastic, 2.0 * 1.0, s.energies().error());
+  EXPECT_GT(failed, 0);
+  EXPECT_GT(s.energies().plastic, 0.9 * 2.0 * 1.0);
+  EXPECT_LT(s.energies().error(), 1e-2);
+  EXPECT_TRUE(s.material_failure().empty()) << s.material_failure();
+}
