@@ -1508,6 +1508,81 @@ BENCHMARK(BM_bonded_step)
     ->Unit(benchmark::kMicrosecond);
 
 // ---------------------------------------------------------------------------
+// The whole step of a ply with the Hoffman failure model
+
+/// The 100k cantilever of BM_elastic_step (0 deg T300 ply, small strain)
+/// with the Hoffman failure model on every element (fracture energies 40
+/// and 2 N/mm). Arg "plastic_permille": that many elements per thousand,
+/// in a patch at the clamped corner, get strengths so low (Yt = Yc = 0.05,
+/// S12 = 0.1, Xt = Xc = 1 MPa, Gf 1e3 N/mm: they soften slowly) that they
+/// are plastic in every timed step; the others stay elastic but pay the
+/// trial check. Counter updates/s as BM_elastic_step; "plastic" = the
+/// elements with kappa > 0 at the end.
+void BM_ply_failure_step(benchmark::State& state)
+{
+  const double permille = static_cast<double>(state.range(0));
+  auto model = make_model(big_mesh, 0);
+  const auto mat = t300();
+  auto failure = [&](double scale, double Gf_f, double Gf_m)
+  {
+    element::SectionFailure f;
+    f.enabled = true;
+    f.strengths.Xt = 1730 * scale, f.strengths.Xc = 1380 * scale;
+    f.strengths.Yt = 66.5 * scale, f.strengths.Yc = 26.8 * scale, f.strengths.S12 = 133.7 * scale;
+    f.Qm = material::plane_stress_stiffness(mat);
+    f.E1 = mat.E1, f.E2 = mat.E2, f.G12 = mat.G12;
+    f.Gf_fibre = Gf_f, f.Gf_matrix = Gf_m;
+    return f;
+  };
+  model->sections[0].failure = failure(1.0, 40, 2);
+  if (permille > 0)
+  {
+    auto weak = model->sections[0];
+    weak.name = "weak";
+    weak.failure = failure(7.5e-4, 1e3, 1e3);
+    model->sections.push_back(weak);
+    // The patch: the cells nearest the clamped corner (0, 0).
+    const auto nc = static_cast<std::size_t>(model->mesh.num_cells());
+    std::vector<std::pair<double, std::int32_t>> d(nc);
+    for (std::size_t c = 0; c < nc; ++c)
+    {
+      double xc = 0, yc = 0;
+      for (int k = 0; k < 3; ++k)
+      {
+        xc += model->mesh.x[2 * model->mesh.cells[3 * c + k]] / 3;
+        yc += model->mesh.x[2 * model->mesh.cells[3 * c + k] + 1] / 3;
+      }
+      d[c] = {xc * xc + yc * yc, static_cast<std::int32_t>(c)};
+    }
+    const auto n_weak = static_cast<std::size_t>(permille * 1e-3 * static_cast<double>(nc));
+    std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(n_weak), d.end());
+    for (std::size_t i = 0; i < n_weak; ++i)
+      model->section_of_cell[static_cast<std::size_t>(d[i].second)] = 1;
+  }
+  solver::ExplicitSolver s(*model, 1);
+  for (int i = 0; i < warmup_steps; ++i)
+    s.step();
+  timed_steps(state, big_mesh, [&s] { s.step(); });
+  long plastic = 0, failed = 0;
+  for (std::int32_t e = 0; e < s.elements().size(); ++e)
+  {
+    plastic += s.elements().failure_state().kappa[e] > 0;
+    failed += s.elements().failure_state().failed[e];
+  }
+  if (!s.material_failure().empty())
+    state.SkipWithError(s.material_failure().c_str());
+  state.counters["plastic"] = static_cast<double>(plastic);
+  state.counters["failed"] = static_cast<double>(failed);
+  state.counters["B/elem"] = static_cast<double>(s.memory_bytes()) / big_mesh;
+}
+BENCHMARK(BM_ply_failure_step)
+    ->ArgName("plastic_permille")
+    ->Arg(0)
+    ->Arg(10)
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);
+
+// ---------------------------------------------------------------------------
 // The plastic return on its own (Hoffman, plane stress, softening)
 
 /// 4096 material points of a T300 ply, each 0.1% to 2% beyond its softened

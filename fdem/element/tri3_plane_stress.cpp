@@ -78,6 +78,23 @@ void Tri3PlaneStress::build_failure(const std::string& source)
     d.Qm = sf.Qm;
     const double a = sf.angle_deg * std::numbers::pi / 180;
     d.c = std::cos(a), d.s = std::sin(a);
+    {
+      // T: global stress (xx, yy, xy) to ply axes (11, 22, 12).
+      const double cc = d.c * d.c, ss = d.s * d.s, cs = d.c * d.s;
+      const double T[3][3] = {{cc, ss, 2 * cs}, {ss, cc, -2 * cs}, {-cs, cs, cc - ss}};
+      const double P[3][3] = {{d.h.P11, d.h.P12, 0}, {d.h.P12, d.h.P22, 0}, {0, 0, d.h.P66}};
+      double G[3][3] = {};
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+          for (int a1 = 0; a1 < 3; ++a1)
+            for (int a2 = 0; a2 < 3; ++a2)
+              G[i][j] += T[a1][i] * P[a1][a2] * T[a2][j];
+      d.Pg[0] = G[0][0], d.Pg[1] = G[0][1], d.Pg[2] = G[0][2];
+      d.Pg[3] = G[1][1], d.Pg[4] = G[1][2], d.Pg[5] = G[2][2];
+      const double p[3] = {d.h.p1, d.h.p2, 0};
+      for (int i = 0; i < 3; ++i)
+        d.pg[i] = T[0][i] * p[0] + T[1][i] * p[1] + T[2][i] * p[2];
+    }
     d.ft_fibre = sf.strengths.Xt, d.ft_matrix = sf.strengths.Yt;
     d.Gf_fibre = sf.Gf_fibre, d.Gf_matrix = sf.Gf_matrix;
     has_failure_ = true;
@@ -317,9 +334,6 @@ double tri3_forces_failure(std::int32_t e0, std::int32_t e1, const std::int32_t*
     }
     double sxx, syy, sxy, w;
     const SectionFailureData& d = ctx.fd[sec[e]];
-    if (d.enabled)
-      failure_stress(ctx, d, e, vol, exx, eyy, gxy, sxx, syy, sxy, w);
-    else
     {
       const double* q = qtab + 6 * sec[e];
       sxx = q[0] * exx + q[1] * eyy + q[2] * gxy;
@@ -327,6 +341,16 @@ double tri3_forces_failure(std::int32_t e0, std::int32_t e1, const std::int32_t*
       sxy = q[2] * exx + q[4] * eyy + q[5] * gxy;
       w = 0.5 * vol * (sxx * exx + syy * eyy + sxy * gxy);
     }
+    // An element that never yielded has no plastic strain: its elastic
+    // stress is checked against the criterion in global axes; only those
+    // beyond it, or with a history, go through the return.
+    if (d.enabled &&
+        (ctx.st->kappa_u[e] != 0 ||
+         0.5 * (d.Pg[0] * sxx * sxx + 2 * d.Pg[1] * sxx * syy + 2 * d.Pg[2] * sxx * sxy +
+                d.Pg[3] * syy * syy + 2 * d.Pg[4] * syy * sxy + d.Pg[5] * sxy * sxy) +
+                 d.pg[0] * sxx + d.pg[1] * syy + d.pg[2] * sxy >
+             1))
+      failure_stress(ctx, d, e, vol, exx, eyy, gxy, sxx, syy, sxy, w);
     if constexpr (Energy)
       energy += w;
     double pxx = vol * sxx, pxy = vol * sxy, pyx = vol * sxy, pyy = vol * syy;

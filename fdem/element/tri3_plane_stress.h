@@ -63,6 +63,11 @@ struct SectionFailureData
   material::Stiffness2D Qm{};
   double c = 1, s = 0; ///< cos, sin of the ply angle
   double ft_fibre = 0, ft_matrix = 0, Gf_fibre = 0, Gf_matrix = 0;
+  /// The criterion at sbar = 1 in global axes (T^T P T, T^T p; T the
+  /// stress rotation to the ply axes): the check of elements that never
+  /// yielded, without rotating their stress.
+  double Pg[6] = {0, 0, 0, 0, 0, 0}; ///< 11 12 16 22 26 66
+  double pg[3] = {0, 0, 0};
 };
 
 /// Result of the stable time step search.

@@ -116,12 +116,6 @@ inline void P_times(const HoffmanPlaneStress& h, const double s[3], double out[3
 }
 } // namespace
 
-double hoffman_phi(const HoffmanPlaneStress& h, const double s[3], double sbar)
-{
-  const double q =
-      h.P11 * s[0] * s[0] + 2 * h.P12 * s[0] * s[1] + h.P22 * s[1] * s[1] + h.P66 * s[2] * s[2];
-  return 0.5 * q + sbar * (h.p1 * s[0] + h.p2 * s[1]) - sbar * sbar;
-}
 
 double max_band_width(const ElasticMaterial& m, const Strengths& s, FailureMode mode, double Gf)
 {

@@ -68,8 +68,14 @@ struct HoffmanPlaneStress
 
 HoffmanPlaneStress hoffman_plane_stress(const Strengths& s);
 
-/// Phi(s, kappa) for sbar given.
-double hoffman_phi(const HoffmanPlaneStress& h, const double s[3], double sbar);
+/// Phi(s, kappa) for sbar given (inline: the element kernel checks every
+/// trial stress with it).
+inline double hoffman_phi(const HoffmanPlaneStress& h, const double s[3], double sbar)
+{
+  const double q = h.P11 * s[0] * s[0] + 2 * h.P12 * s[0] * s[1] + h.P22 * s[1] * s[1] +
+                   h.P66 * s[2] * s[2];
+  return 0.5 * q + sbar * (h.p1 * s[0] + h.p2 * s[1]) - sbar * sbar;
+}
 
 enum class FailureMode : std::uint8_t
 {
