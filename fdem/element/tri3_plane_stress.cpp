@@ -58,10 +58,10 @@ void Tri3PlaneStress::build(std::span<const double> x, std::span<const std::int3
   }
   uniform_ = std::all_of(section_.begin(), section_.end(), [](std::int32_t v) { return v == 0; });
   schedule_ = make_block_schedule(conn_, 3, num_nodes_, block_size);
-  build_failure(source);
+  build_failure(x, source);
 }
 
-void Tri3PlaneStress::build_failure(const std::string& source)
+void Tri3PlaneStress::build_failure(std::span<const double> x, const std::string& source)
 {
   fdata_.assign(sections_.size(), {});
   has_failure_ = false;
@@ -123,11 +123,14 @@ void Tri3PlaneStress::build_failure(const std::string& source)
       const double lmax = material::max_band_width(m, st, mode, Gf);
       if (!(lc_[e] < lmax))
         throw InputError(fmt::format(
-            "{}: part '{}': element {} has the band width sqrt(A) = {:.4g} mm, above the largest "
-            "{:.4g} mm for which the {} softening (fracture energy {:g} N/mm) does not snap back; "
-            "refine the mesh there or raise the fracture energy",
-            source, sec.name, e, lc_[e], lmax,
-            mode == material::FailureMode::fibre ? "fibre" : "matrix", Gf));
+            "{}: part '{}': element {} (centroid ({:.6g}, {:.6g})) has the band width sqrt(A) = "
+            "{:.4g} mm, above the largest {:.4g} mm for which the {} softening (fracture energy "
+            "{:g} N/mm) does not snap back; refine the mesh there or raise the fracture energy",
+            source, sec.name, e,
+            (x[2 * conn_[3 * e]] + x[2 * conn_[3 * e + 1]] + x[2 * conn_[3 * e + 2]]) / 3,
+            (x[2 * conn_[3 * e] + 1] + x[2 * conn_[3 * e + 1] + 1] + x[2 * conn_[3 * e + 2] + 1]) /
+                3,
+            lc_[e], lmax, mode == material::FailureMode::fibre ? "fibre" : "matrix", Gf));
     }
   }
   state_.eps_p.assign(3 * ne, 0.0);

@@ -143,7 +143,7 @@ public:
   std::size_t memory_bytes() const;
 
 private:
-  void build_failure(const std::string& source);
+  void build_failure(std::span<const double> x, const std::string& source);
 
   std::int32_t num_nodes_ = 0;
   std::vector<std::int32_t> conn_;    ///< 3 per element

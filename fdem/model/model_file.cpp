@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 #include "io/toml_reader.h"
+#include "material/hoffman.h"
 #include "material/material_library.h"
 #include "mesh/bodies.h"
 #include "mesh/gmsh_reader.h"
@@ -229,6 +230,25 @@ Model read_model(const std::filesystem::path& path)
       const std::string body = p.string("body", "continuum");
       if (body.empty())
         p.fail("body", "a body name must not be empty");
+      if (auto f = p.optional_table("failure"))
+      {
+        // Intra-ply failure: the Hoffman criterion with fracture-energy
+        // softening (paper section 6), from the material's strengths.
+        const std::string fm = f->string("model");
+        if (fm != "hoffman")
+          f->fail("model", "must be 'hoffman' (the only intra-ply failure model)");
+        auto& sf = s.failure;
+        sf.enabled = true;
+        sf.strengths = it->second.strength;
+        if (const auto why = material::hoffman_problem(sf.strengths); !why.empty())
+          f->fail_table(fmt::format("material '{}': {}", mname, why));
+        sf.angle_deg = angle;
+        sf.Qm = material::plane_stress_stiffness(it->second);
+        sf.E1 = it->second.E1, sf.E2 = it->second.E2, sf.G12 = it->second.G12;
+        sf.Gf_fibre = f->positive("fracture_energy_fibre");
+        sf.Gf_matrix = f->positive("fracture_energy_matrix");
+        f->finish();
+      }
       p.finish();
       const auto sid = static_cast<std::int32_t>(model.sections.size());
       for (auto c : g.cells)

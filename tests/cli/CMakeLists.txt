@@ -217,3 +217,23 @@ if(_fdem_py_ok EQUAL 0)
                    ${FDEM_CLI_OUT}/interrupted_run_frame_each_step --signal INT --after 0.5)
   set_tests_properties(cli.interrupted_run_frame_each_step PROPERTIES LABELS cli TIMEOUT 90)
 endif()
+# Intra-ply failure (Hoffman, issue 4): a model that runs, and bad input.
+fdem_cli_test(failure_ok 0 "done: [0-9]+ steps in .*final energy error"
+              CLEAN ${FDEM_CLI_OUT}/failure_ok FIXTURE cli_failure_ok
+              ARGS run ${D}/failure_ok.toml --out ${FDEM_CLI_OUT}/failure_ok --threads 1)
+fdem_cli_output_test(failure_ok_outputs cli_failure_ok ${FDEM_CLI_OUT}/failure_ok completed)
+fdem_cli_test(failure_no_strength 2
+              "failure_no_strength[.]toml:[0-9]+:[0-9]+: parts.0.[.]failure: material 'aluminium': strength Xt = 0 must be positive"
+              ARGS check ${D}/failure_no_strength.toml)
+fdem_cli_test(failure_zero_energy 2
+              "failure_zero_energy[.]toml:[0-9]+:[0-9]+: parts.0.[.]failure[.]fracture_energy_matrix = 0: must be positive"
+              ARGS check ${D}/failure_zero_energy.toml)
+fdem_cli_test(failure_unknown_model 2
+              "failure_unknown_model[.]toml:[0-9]+:[0-9]+: parts.0.[.]failure[.]model = 'tsai-wu': must be 'hoffman'"
+              ARGS check ${D}/failure_unknown_model.toml)
+fdem_cli_test(failure_nonconvex 2
+              "failure_nonconvex[.]toml:[0-9]+:[0-9]+: parts.0.[.]failure: material 'weird': the Hoffman surface is not convex and closed: its quadratic part has the eigenvalue -0[.]0388"
+              ARGS check ${D}/failure_nonconvex.toml)
+fdem_cli_test(failure_snap_back 2
+              "rect[.]geo: part 'plate': element [0-9]+ [(]centroid [(].*[)][)] has the band width sqrt[(]A[)] = [0-9.]+ mm, above the largest 0[.]0691[0-9]* mm for which the matrix softening [(]fracture energy 0[.]1 N/mm[)] does not snap back"
+              ARGS check ${D}/failure_snap_back.toml)

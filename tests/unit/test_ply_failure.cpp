@@ -168,7 +168,8 @@ TEST(PlyFailure, SnapBackRefused)
   catch (const InputError& e)
   {
     const std::string w = e.what();
-    EXPECT_NE(w.find("element 0 has the band width sqrt(A) = 2.828 mm"), std::string::npos) << w;
+    EXPECT_NE(w.find("element 0 (centroid ("), std::string::npos) << w;
+    EXPECT_NE(w.find("has the band width sqrt(A) = 2.828 mm"), std::string::npos) << w;
     EXPECT_NE(w.find("matrix softening (fracture energy 0.2 N/mm)"), std::string::npos) << w;
   }
 }
