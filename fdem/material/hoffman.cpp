@@ -116,7 +116,6 @@ inline void P_times(const HoffmanPlaneStress& h, const double s[3], double out[3
 }
 } // namespace
 
-
 double max_band_width(const ElasticMaterial& m, const Strengths& s, FailureMode mode, double Gf)
 {
   if (mode == FailureMode::fibre)

@@ -72,8 +72,8 @@ HoffmanPlaneStress hoffman_plane_stress(const Strengths& s);
 /// trial stress with it).
 inline double hoffman_phi(const HoffmanPlaneStress& h, const double s[3], double sbar)
 {
-  const double q = h.P11 * s[0] * s[0] + 2 * h.P12 * s[0] * s[1] + h.P22 * s[1] * s[1] +
-                   h.P66 * s[2] * s[2];
+  const double q =
+      h.P11 * s[0] * s[0] + 2 * h.P12 * s[0] * s[1] + h.P22 * s[1] * s[1] + h.P66 * s[2] * s[2];
   return 0.5 * q + sbar * (h.p1 * s[0] + h.p2 * s[1]) - sbar * sbar;
 }
 
