@@ -137,7 +137,7 @@ RunSummary run(const model::Model& model, const RunOptions& options)
 
   const bool want_u = has_field(model, "displacement"), want_v = has_field(model, "velocity");
   const bool want_s = has_field(model, "stress"), want_e = has_field(model, "strain");
-  std::vector<double> u_n, v_n, eps, sig;
+  std::vector<double> u_n, v_n, eps, sig, cell_a, cell_b, cell_c, cell_t;
   int mesh_id = -1, mesh_version = -1;
 
   RunSummary sum;
@@ -175,6 +175,29 @@ RunSummary run(const model::Model& model, const RunOptions& options)
         xdmf.cell_tensor("stress", sig);
       if (want_e)
         xdmf.cell_tensor("strain", eps);
+    }
+    if (solver.elements().has_failure())
+    {
+      // The intra-ply failure state per cell.
+      const auto& st = solver.elements().failure_state();
+      const auto nc = static_cast<std::size_t>(solver.elements().size());
+      cell_a.assign(nc, 0.0);
+      cell_b.assign(nc, 0.0);
+      cell_c.assign(nc, 0.0);
+      cell_t.assign(3 * nc, 0.0);
+      for (std::size_t c = 0; c < nc; ++c)
+      {
+        cell_a[c] = st.failed[c] ? 1.0 : st.kappa_u[c] > 0 ? st.kappa[c] / st.kappa_u[c] : 0.0;
+        cell_b[c] = st.failed[c];
+        cell_c[c] = st.mode[c];
+        cell_t[3 * c] = st.eps_p[3 * c];
+        cell_t[3 * c + 1] = st.eps_p[3 * c + 1];
+        cell_t[3 * c + 2] = 0.5 * st.eps_p[3 * c + 2];
+      }
+      xdmf.cell_scalar("softening", cell_a);
+      xdmf.cell_scalar("failed", cell_b);
+      xdmf.cell_scalar("failure_mode", cell_c);
+      xdmf.cell_tensor("plastic_strain_ply", cell_t);
     }
     if (!solver.bonds().empty())
     {
