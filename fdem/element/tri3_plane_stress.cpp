@@ -105,13 +105,33 @@ void Tri3PlaneStress::build_failure(std::span<const double> x, const std::string
   bad_return_.clear();
   if (!has_failure_)
     return;
-  lc_.resize(ne);
+  lc_.resize(2 * ne);
   for (std::size_t e = 0; e < ne; ++e)
   {
     const auto& sec = sections_[section_[e]];
-    lc_[e] = std::sqrt(geom_[5 * e + 4] / sec.thickness); // eq (20): sqrt(A)
+    const double sqrt_area = std::sqrt(geom_[5 * e + 4] / sec.thickness); // eq (20)
+    lc_[2 * e] = lc_[2 * e + 1] = sqrt_area;
     if (!sec.failure.enabled)
       continue;
+    if (sec.failure.projected_band)
+    {
+      // The element's extent along the crack normal of each mode: the
+      // fibre direction for fibre failure, across it for matrix cracks.
+      const auto& d = fdata_[section_[e]];
+      const double nf[2] = {d.c, d.s}, nm[2] = {-d.s, d.c};
+      for (int k = 0; k < 2; ++k)
+      {
+        const double* n = k == 0 ? nf : nm;
+        double lo = 1e300, hi = -1e300;
+        for (int j = 0; j < 3; ++j)
+        {
+          const std::int32_t v = conn_[3 * e + j];
+          const double p = x[2 * v] * n[0] + x[2 * v + 1] * n[1];
+          lo = std::min(lo, p), hi = std::max(hi, p);
+        }
+        lc_[2 * e + k] = hi - lo;
+      }
+    }
     // The local softening law must not snap back in this element.
     material::ElasticMaterial m;
     m.E1 = sec.failure.E1, m.E2 = sec.failure.E2, m.G12 = sec.failure.G12;
@@ -121,16 +141,18 @@ void Tri3PlaneStress::build_failure(std::span<const double> x, const std::string
       const double Gf =
           mode == material::FailureMode::fibre ? sec.failure.Gf_fibre : sec.failure.Gf_matrix;
       const double lmax = material::max_band_width(m, st, mode, Gf);
-      if (!(lc_[e] < lmax))
+      const double lc = band_width(static_cast<std::int32_t>(e), mode);
+      if (!(lc < lmax))
         throw InputError(fmt::format(
-            "{}: part '{}': element {} (centroid ({:.6g}, {:.6g})) has the band width sqrt(A) = "
+            "{}: part '{}': element {} (centroid ({:.6g}, {:.6g})) has the band width {} = "
             "{:.4g} mm, above the largest {:.4g} mm for which the {} softening (fracture energy "
             "{:g} N/mm) does not snap back; refine the mesh there or raise the fracture energy",
             source, sec.name, e,
             (x[2 * conn_[3 * e]] + x[2 * conn_[3 * e + 1]] + x[2 * conn_[3 * e + 2]]) / 3,
             (x[2 * conn_[3 * e] + 1] + x[2 * conn_[3 * e + 1] + 1] + x[2 * conn_[3 * e + 2] + 1]) /
                 3,
-            lc_[e], lmax, mode == material::FailureMode::fibre ? "fibre" : "matrix", Gf));
+            sec.failure.projected_band ? "(width across the crack)" : "sqrt(A)", lc, lmax,
+            mode == material::FailureMode::fibre ? "fibre" : "matrix", Gf));
     }
   }
   state_.eps_p.assign(3 * ne, 0.0);
@@ -160,9 +182,10 @@ void Tri3PlaneStress::inherit_failure_state(const FailureState& old,
     {
       const SectionFailureData& d = fdata_[section_[e]];
       const bool fibre = state_.mode[e] == static_cast<std::uint8_t>(material::FailureMode::fibre);
-      state_.kappa_u[e] = material::softening_for(fibre ? d.ft_fibre : d.ft_matrix,
-                                                  fibre ? d.Gf_fibre : d.Gf_matrix, lc_[e])
-                              .kappa_u;
+      state_.kappa_u[e] =
+          material::softening_for(fibre ? d.ft_fibre : d.ft_matrix,
+                                  fibre ? d.Gf_fibre : d.Gf_matrix, lc_[2 * e + (fibre ? 0 : 1)])
+              .kappa_u;
     }
   }
 }
@@ -270,9 +293,10 @@ inline void failure_stress(FailureContext& ctx, const SectionFailureData& d, std
       const auto mode = material::failure_mode(d.h, sm);
       st.mode[e] = static_cast<std::uint8_t>(mode);
       const bool fibre = mode == material::FailureMode::fibre;
-      st.kappa_u[e] = material::softening_for(fibre ? d.ft_fibre : d.ft_matrix,
-                                              fibre ? d.Gf_fibre : d.Gf_matrix, ctx.lc[e])
-                          .kappa_u;
+      st.kappa_u[e] =
+          material::softening_for(fibre ? d.ft_fibre : d.ft_matrix,
+                                  fibre ? d.Gf_fibre : d.Gf_matrix, ctx.lc[2 * e + (fibre ? 0 : 1)])
+              .kappa_u;
     }
     if (st.kappa_u[e] > 0)
     {

@@ -33,6 +33,11 @@ struct SectionFailure
   material::Stiffness2D Qm{};         ///< plane-stress stiffness in material axes
   double E1 = 0, E2 = 0, G12 = 0;     ///< for the snap-back limits
   double Gf_fibre = 0, Gf_matrix = 0; ///< fracture energies, N/mm
+  /// Band width l_c of the crack-band scaling: false, sqrt(A) (paper eq
+  /// 20); true, the element's width across the crack of the mode (matrix:
+  /// across the fibres; fibre: along them), which makes the dissipated
+  /// energy Gf times the crack area for a band of any element shape.
+  bool projected_band = true;
 };
 
 /// Section: stiffness in global axes, density, thickness, failure model.
@@ -115,8 +120,12 @@ public:
   /// True when some section has a failure model.
   bool has_failure() const { return has_failure_; }
   const FailureState& failure_state() const { return state_; }
-  /// Band width l_c = sqrt(A) of each element (eq 20), mm.
-  double band_width(std::int32_t e) const { return lc_[e]; }
+  /// Band width l_c of element e for a mode (see SectionFailure), mm.
+  double band_width(std::int32_t e,
+                    material::FailureMode mode = material::FailureMode::matrix) const
+  {
+    return lc_[2 * e + (mode == material::FailureMode::fibre ? 0 : 1)];
+  }
   /// Empty, or the message of the first return mapping that did not
   /// converge (element, stress) since the last call to clear_failure_message().
   const std::string& failure_message() const { return bad_return_; }
@@ -154,7 +163,7 @@ private:
   BlockSchedule schedule_;
   bool uniform_ = false; ///< every element has section 0 (kernel fast path)
   bool has_failure_ = false;
-  std::vector<double> lc_;         ///< band width per element (failure models only)
+  std::vector<double> lc_;         ///< band width per element and mode (fibre, matrix)
   mutable FailureState state_;     ///< advanced by each force evaluation
   mutable std::string bad_return_; ///< first non-converged return
   std::vector<SectionFailureData> fdata_;

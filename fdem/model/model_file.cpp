@@ -247,6 +247,11 @@ Model read_model(const std::filesystem::path& path)
         sf.E1 = it->second.E1, sf.E2 = it->second.E2, sf.G12 = it->second.G12;
         sf.Gf_fibre = f->positive("fracture_energy_fibre");
         sf.Gf_matrix = f->positive("fracture_energy_matrix");
+        const std::string bw = f->string("band_width", "across_crack");
+        if (bw != "across_crack" && bw != "sqrt_area")
+          f->fail("band_width", "must be 'across_crack' (the element's width across the crack) "
+                                "or 'sqrt_area' (sqrt(A), paper eq 20)");
+        sf.projected_band = bw == "across_crack";
         f->finish();
       }
       p.finish();

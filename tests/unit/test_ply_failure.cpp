@@ -25,7 +25,8 @@ material::Strengths t300_strengths()
   return s;
 }
 
-element::Section ply_section(double angle, bool failure, double Gf_matrix = 2.0)
+element::Section ply_section(double angle, bool failure, double Gf_matrix = 2.0,
+                             bool projected = true)
 {
   const auto mat = test::t300();
   element::Section s;
@@ -41,6 +42,7 @@ element::Section ply_section(double angle, bool failure, double Gf_matrix = 2.0)
     s.failure.Qm = material::plane_stress_stiffness(mat);
     s.failure.E1 = mat.E1, s.failure.E2 = mat.E2, s.failure.G12 = mat.G12;
     s.failure.Gf_fibre = 40, s.failure.Gf_matrix = Gf_matrix;
+    s.failure.projected_band = projected;
   }
   return s;
 }
@@ -156,59 +158,72 @@ TEST(PlyFailure, HomogeneousStretchFollowsTheMaterialPoint)
 // its size and the largest allowed.
 TEST(PlyFailure, SnapBackRefused)
 {
-  const auto mesh = mesh::make_rectangle(4, 4, 1, 1); // sqrt(A) = 2.83 mm
+  const auto mesh = mesh::make_rectangle(3, 3, 1, 1); // sqrt(A) = 2.12 mm
   element::Tri3PlaneStress el;
-  const std::vector<element::Section> secs = {ply_section(0, true, 0.2)};
   std::vector<std::int32_t> sec(mesh.num_cells(), 0);
-  try
+  for (const bool projected : {false, true})
   {
-    el.build(mesh.x, mesh.cells, sec, secs, "m.msh", false);
-    FAIL() << "no error";
-  }
-  catch (const InputError& e)
-  {
-    const std::string w = e.what();
-    EXPECT_NE(w.find("element 0 (centroid ("), std::string::npos) << w;
-    EXPECT_NE(w.find("has the band width sqrt(A) = 2.828 mm"), std::string::npos) << w;
-    EXPECT_NE(w.find("matrix softening (fracture energy 0.2 N/mm)"), std::string::npos) << w;
+    const std::vector<element::Section> secs = {ply_section(0, true, 0.2, projected)};
+    try
+    {
+      el.build(mesh.x, mesh.cells, sec, secs, "m.msh", false);
+      FAIL() << "no error";
+    }
+    catch (const InputError& e)
+    {
+      const std::string w = e.what();
+      EXPECT_NE(w.find("element 0 (centroid ("), std::string::npos) << w;
+      // sqrt(A) of a right triangle of legs 3, or its extent across the
+      // fibres (along y): 3.
+      EXPECT_NE(w.find(projected ? "has the band width (width across the crack) = 3 mm"
+                                 : "has the band width sqrt(A) = 2.121 mm"),
+                std::string::npos)
+          << w;
+      EXPECT_NE(w.find("matrix softening (fracture energy 0.2 N/mm)"), std::string::npos) << w;
+    }
   }
 }
 
 // Through the solver: a 0 degree strip pulled along y (transverse tension)
 // at a constant velocity until an element row fails. The energy audit
-// closes with the plastic dissipation in it, and that dissipation is at
-// least Gf times the crack area it must at least pay for (a band of
-// failed elements across the strip).
+// closes with the plastic dissipation in it. With the band width across
+// the crack the band dissipates Gf times the crack area (8%: without a
+// weaker row, elements next to the band soften a little before it
+// localises: measured +5.5%); with sqrt(A) (paper eq 20) a band of right
+// triangles dissipates sqrt(2) times that (measured 1.47).
 TEST(PlyFailure, PulledStripDissipatesInTheAudit)
 {
-  auto mesh = mesh::make_rectangle(1, 2, 4, 8);
-  auto m = test::model_on(std::move(mesh), test::t300());
-  m.sections[0] = ply_section(0, true, 2.0);
-  m.finite_strain = false;
-  test::fix_group(m, "bottom", 0);
-  test::fix_group(m, "bottom", 1);
-  for (auto n : m.mesh.find_group("top")->nodes)
-    m.constraints.push_back({2 * n + 1, model::ConstraintKind::velocity, 2000.0, 0, "top"});
-  m.mass_damping = 1e5;
-  solver::ExplicitSolver s(m);
-  long failed = 0;
-  while (s.station_time() < 3e-4 && failed == 0)
+  for (const bool projected : {true, false})
   {
-    s.step();
+    auto mesh = mesh::make_rectangle(1, 2, 4, 8);
+    auto m = test::model_on(std::move(mesh), test::t300());
+    m.sections[0] = ply_section(0, true, 2.0, projected);
+    m.finite_strain = false;
+    test::fix_group(m, "bottom", 0);
+    test::fix_group(m, "bottom", 1);
+    for (auto n : m.mesh.find_group("top")->nodes)
+      m.constraints.push_back({2 * n + 1, model::ConstraintKind::velocity, 2000.0, 0, "top"});
+    m.mass_damping = 1e5;
+    solver::ExplicitSolver s(m);
+    long failed = 0;
+    while (s.station_time() < 3e-4 && failed == 0)
+    {
+      s.step();
+      failed = 0;
+      for (auto v : s.elements().failure_state().failed)
+        failed += v;
+    }
+    for (int i = 0; i < 2000; ++i)
+      s.step();
     failed = 0;
     for (auto v : s.elements().failure_state().failed)
       failed += v;
+    std::printf("t %.3e s: %ld failed elements, plastic %.4e N mm (Gf x width x t = %.4e), energy "
+                "error %.2e\n",
+                s.station_time(), failed, s.energies().plastic, 2.0 * 1.0, s.energies().error());
+    EXPECT_GT(failed, 0);
+    EXPECT_NEAR(s.energies().plastic / (2.0 * 1.0) / (projected ? 1.0 : std::sqrt(2.0)), 1.0, 0.08);
+    EXPECT_LT(s.energies().error(), 1e-2);
+    EXPECT_TRUE(s.material_failure().empty()) << s.material_failure();
   }
-  for (int i = 0; i < 2000; ++i)
-    s.step();
-  failed = 0;
-  for (auto v : s.elements().failure_state().failed)
-    failed += v;
-  std::printf("t %.3e s: %ld failed elements, plastic %.4e N mm (Gf x width x t = %.4e), energy "
-              "error %.2e\n",
-              s.station_time(), failed, s.energies().plastic, 2.0 * 1.0, s.energies().error());
-  EXPECT_GT(failed, 0);
-  EXPECT_GT(s.energies().plastic, 0.9 * 2.0 * 1.0);
-  EXPECT_LT(s.energies().error(), 1e-2);
-  EXPECT_TRUE(s.material_failure().empty()) << s.material_failure();
 }

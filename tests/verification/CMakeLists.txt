@@ -23,3 +23,4 @@ if(FDEM_SYSTEM_PYTHON)
   set_tests_properties(verification_delamination_plots PROPERTIES
     LABELS verification FIXTURES_REQUIRED delamination_curves)
 endif()
+fdem_add_gtest(test_verification_crack_band SOURCES test_crack_band.cpp LABELS verification)

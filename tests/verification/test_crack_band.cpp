@@ -1,0 +1,143 @@
+// Mesh objectivity of the crack band (paper eqs 19-21): a ply bar pulled
+// across its fibres to failure on three meshes (cells 1:2:4) dissipates G_f
+// times the crack area on each, and the load-displacement curves agree.
+#include "solver/explicit_solver.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "model_builder.h"
+
+using namespace fdem;
+
+namespace
+{
+struct Result
+{
+  double plastic = 0, energy_error = 0;
+  long failed = 0, steps = 0;
+  std::vector<double> u, load; ///< end displacement, reaction
+};
+
+/// A T300 bar 8 x 1 mm, fibres along y (90 deg), pulled along x at its
+/// right end; the column of cells just left of x = 4 is 2% weaker, so the
+/// crack forms there (a vertical matrix crack, area 1 mm x thickness 1).
+/// Cells h x h.
+Result pull(double h)
+{
+  const double L = 8, H = 1, Gf = 2.0, v = 500;
+  const int nx = static_cast<int>(std::lround(L / h)), ny = static_cast<int>(std::lround(H / h));
+  auto mesh = mesh::make_rectangle(L, H, nx, ny);
+  const auto mat = test::t300();
+  auto m = test::model_on(std::move(mesh), mat, 90.0);
+  m.finite_strain = false;
+  auto failure = [&](double scale)
+  {
+    element::SectionFailure f;
+    f.enabled = true;
+    f.strengths.Xt = 1730 * scale, f.strengths.Xc = 1380 * scale;
+    f.strengths.Yt = 66.5 * scale, f.strengths.Yc = 26.8 * scale, f.strengths.S12 = 133.7 * scale;
+    f.angle_deg = 90;
+    f.Qm = material::plane_stress_stiffness(mat);
+    f.E1 = mat.E1, f.E2 = mat.E2, f.G12 = mat.G12;
+    f.Gf_fibre = 40, f.Gf_matrix = Gf;
+    return f;
+  };
+  m.sections[0].failure = failure(1.0);
+  auto weak = m.sections[0];
+  weak.name = "weak";
+  weak.failure = failure(0.98);
+  m.sections.push_back(weak);
+  for (std::int32_t c = 0; c < m.mesh.num_cells(); ++c)
+  {
+    double xc = 0;
+    for (int k = 0; k < 3; ++k)
+      xc += m.mesh.x[2 * m.mesh.cells[3 * c + k]] / 3;
+    if (xc > 4 - h && xc < 4)
+      m.section_of_cell[c] = 1;
+  }
+  test::fix_group(m, "left", 0);
+  m.constraints.push_back({2 * m.mesh.find_group("left")->nodes.front() + 1,
+                           model::ConstraintKind::fixed, 0.0, 0, "left"});
+  const double ramp = 2e-5;
+  m.functions.emplace_back("ramp", std::vector<double>{0, ramp}, std::vector<double>{0, 1});
+  std::vector<std::size_t> right;
+  for (auto n : m.mesh.find_group("right")->nodes)
+  {
+    right.push_back(m.constraints.size());
+    m.constraints.push_back({2 * n, model::ConstraintKind::velocity, v, 1, "right"});
+  }
+  m.mass_damping = 2e4;
+  solver::ExplicitSolver s(m);
+  const auto probe = m.mesh.find_group("right")->nodes.front();
+  Result r;
+  const double t_end = 0.14 / v + 0.5 * ramp; // 0.14 mm: past full separation
+  double next = 0;
+  while (s.station_time() < t_end)
+  {
+    s.step(t_end);
+    if (s.station_time() < next)
+      continue;
+    next += t_end / 500;
+    double P = 0;
+    for (auto i : right)
+      P += s.reactions()[i];
+    r.u.push_back(s.displacement_at_station(2 * probe));
+    r.load.push_back(P);
+  }
+  r.plastic = s.energies().plastic;
+  r.energy_error = s.energies().error();
+  r.steps = s.step_count();
+  for (auto f : s.elements().failure_state().failed)
+    r.failed += f;
+  EXPECT_TRUE(s.material_failure().empty()) << s.material_failure();
+  return r;
+}
+
+double load_at(const Result& r, double u)
+{
+  for (std::size_t i = 1; i < r.u.size(); ++i)
+    if (r.u[i] >= u)
+    {
+      const double w = (u - r.u[i - 1]) / (r.u[i] - r.u[i - 1]);
+      return r.load[i - 1] + w * (r.load[i] - r.load[i - 1]);
+    }
+  return r.load.back();
+}
+} // namespace
+
+// Tolerances (the issue's): dissipation within 5% of Gf x crack area on
+// every mesh; load-displacement curves within 5% of the peak load of each
+// other at 0.03 ... 0.12 mm (before and after the peak).
+TEST(CrackBand, DissipationAndResponseAreMeshObjective)
+{
+  const double Gf = 2.0, area = 1.0 * 1.0;
+  std::vector<Result> rs;
+  for (const double h : {0.25, 0.125, 0.0625})
+  {
+    rs.push_back(pull(h));
+    const auto& r = rs.back();
+    double peak = 0;
+    for (double p : r.load)
+      peak = std::max(peak, p);
+    std::printf("h = %.4f mm: %ld steps, %ld failed elements, plastic %.5f N mm = %.4f Gf A, peak "
+                "load %.3f N, energy error %.2e\n",
+                h, r.steps, r.failed, r.plastic, r.plastic / (Gf * area), peak, r.energy_error);
+    EXPECT_NEAR(r.plastic / (Gf * area), 1.0, 0.05) << "h = " << h;
+    EXPECT_LT(r.energy_error, 1e-2);
+  }
+  double peak = 0;
+  for (double p : rs.back().load)
+    peak = std::max(peak, p);
+  for (double u = 0.03; u <= 0.12; u += 0.01)
+  {
+    const double ref = load_at(rs.back(), u);
+    std::printf("u = %.3f mm: load %.3f  %.3f  %.3f N\n", u, load_at(rs[0], u), load_at(rs[1], u),
+                ref);
+    for (int k = 0; k < 2; ++k)
+      EXPECT_NEAR(load_at(rs[k], u), ref, 0.05 * peak) << "u = " << u << ", mesh " << k;
+  }
+}
