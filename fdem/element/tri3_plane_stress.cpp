@@ -192,6 +192,63 @@ void Tri3PlaneStress::inherit_failure_state(const FailureState& old,
 
 namespace
 {
+/// The kinematics of one element: shape-function gradients, volume,
+/// displacement gradient H = du/dX and the strain (Green-Lagrange with
+/// Finite, else linear; Voigt with engineering shear).
+struct Kinematics
+{
+  std::int32_t n0, n1, n2;
+  double b0, b1, b2, c0, c1, c2, vol;
+  double hxx, hxy, hyx, hyy;
+  double exx, eyy, gxy;
+};
+
+template <bool Finite>
+inline Kinematics kinematics(std::int32_t e, const std::int32_t* __restrict conn,
+                             const double* __restrict geom, const double* __restrict u)
+{
+  Kinematics k;
+  k.n0 = conn[3 * e], k.n1 = conn[3 * e + 1], k.n2 = conn[3 * e + 2];
+  const double* g = geom + 5 * static_cast<std::size_t>(e);
+  k.b0 = g[0], k.b1 = g[1], k.b2 = -g[0] - g[1];
+  k.c0 = g[2], k.c1 = g[3], k.c2 = -g[2] - g[3];
+  k.vol = g[4];
+  const double ux0 = u[2 * k.n0], uy0 = u[2 * k.n0 + 1];
+  const double ux1 = u[2 * k.n1], uy1 = u[2 * k.n1 + 1];
+  const double ux2 = u[2 * k.n2], uy2 = u[2 * k.n2 + 1];
+  k.hxx = k.b0 * ux0 + k.b1 * ux1 + k.b2 * ux2, k.hxy = k.c0 * ux0 + k.c1 * ux1 + k.c2 * ux2;
+  k.hyx = k.b0 * uy0 + k.b1 * uy1 + k.b2 * uy2, k.hyy = k.c0 * uy0 + k.c1 * uy1 + k.c2 * uy2;
+  // E = (H + H^T + H^T H) / 2 (finite), or its linear part (small).
+  k.exx = k.hxx, k.eyy = k.hyy, k.gxy = k.hxy + k.hyx;
+  if constexpr (Finite)
+  {
+    k.exx += 0.5 * (k.hxx * k.hxx + k.hyx * k.hyx);
+    k.eyy += 0.5 * (k.hxy * k.hxy + k.hyy * k.hyy);
+    k.gxy += k.hxx * k.hxy + k.hyx * k.hyy;
+  }
+  return k;
+}
+
+/// f_i += V P grad N_i with P = F S (finite) or S (small).
+template <bool Finite>
+inline void scatter_forces(const Kinematics& k, double sxx, double syy, double sxy,
+                           double* __restrict f)
+{
+  const double vol = k.vol;
+  double pxx = vol * sxx, pxy = vol * sxy, pyx = vol * sxy, pyy = vol * syy;
+  if constexpr (Finite)
+  {
+    pxx = vol * ((1 + k.hxx) * sxx + k.hxy * sxy), pxy = vol * ((1 + k.hxx) * sxy + k.hxy * syy);
+    pyx = vol * (k.hyx * sxx + (1 + k.hyy) * sxy), pyy = vol * (k.hyx * sxy + (1 + k.hyy) * syy);
+  }
+  f[2 * k.n0] += pxx * k.b0 + pxy * k.c0;
+  f[2 * k.n0 + 1] += pyx * k.b0 + pyy * k.c0;
+  f[2 * k.n1] += pxx * k.b1 + pxy * k.c1;
+  f[2 * k.n1 + 1] += pyx * k.b1 + pyy * k.c1;
+  f[2 * k.n2] += pxx * k.b2 + pxy * k.c2;
+  f[2 * k.n2 + 1] += pyx * k.b2 + pyy * k.c2;
+}
+
 /// Internal forces of the elements [e0, e1): gather, compute, scatter.
 /// With `Uniform`, every element has section 0 and its stiffness stays in
 /// registers instead of being looked up per element.
@@ -204,26 +261,7 @@ double tri3_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __restr
   const double q0 = qtab[0], q1 = qtab[1], q2 = qtab[2], q3 = qtab[3], q4 = qtab[4], q5 = qtab[5];
   for (std::int32_t e = e0; e < e1; ++e)
   {
-    const std::int32_t n0 = conn[3 * e], n1 = conn[3 * e + 1], n2 = conn[3 * e + 2];
-    const double* g = geom + 5 * static_cast<std::size_t>(e);
-    const double b0 = g[0], b1 = g[1], b2 = -g[0] - g[1];
-    const double c0 = g[2], c1 = g[3], c2 = -g[2] - g[3];
-    const double vol = g[4];
-    const double ux0 = u[2 * n0], uy0 = u[2 * n0 + 1];
-    const double ux1 = u[2 * n1], uy1 = u[2 * n1 + 1];
-    const double ux2 = u[2 * n2], uy2 = u[2 * n2 + 1];
-    // Displacement gradient H = du/dX; F = I + H.
-    const double hxx = b0 * ux0 + b1 * ux1 + b2 * ux2, hxy = c0 * ux0 + c1 * ux1 + c2 * ux2;
-    const double hyx = b0 * uy0 + b1 * uy1 + b2 * uy2, hyy = c0 * uy0 + c1 * uy1 + c2 * uy2;
-    // Green-Lagrange strain E = (H + H^T + H^T H) / 2, Voigt with 2 E12
-    // (finite), or its linear part (small).
-    double exx = hxx, eyy = hyy, gxy = hxy + hyx;
-    if constexpr (Finite)
-    {
-      exx += 0.5 * (hxx * hxx + hyx * hyx);
-      eyy += 0.5 * (hxy * hxy + hyy * hyy);
-      gxy += hxx * hxy + hyx * hyy;
-    }
+    const Kinematics k = kinematics<Finite>(e, conn, geom, u);
     double Q11 = q0, Q12 = q1, Q16 = q2, Q22 = q3, Q26 = q4, Q66 = q5;
     if constexpr (!Uniform)
     {
@@ -231,24 +269,12 @@ double tri3_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __restr
       Q11 = q[0], Q12 = q[1], Q16 = q[2], Q22 = q[3], Q26 = q[4], Q66 = q[5];
     }
     // Second Piola-Kirchhoff stress S = Q E, first Piola-Kirchhoff P = F S.
-    const double sxx = Q11 * exx + Q12 * eyy + Q16 * gxy;
-    const double syy = Q12 * exx + Q22 * eyy + Q26 * gxy;
-    const double sxy = Q16 * exx + Q26 * eyy + Q66 * gxy;
+    const double sxx = Q11 * k.exx + Q12 * k.eyy + Q16 * k.gxy;
+    const double syy = Q12 * k.exx + Q22 * k.eyy + Q26 * k.gxy;
+    const double sxy = Q16 * k.exx + Q26 * k.eyy + Q66 * k.gxy;
     if constexpr (Energy)
-      energy += 0.5 * vol * (sxx * exx + syy * eyy + sxy * gxy);
-    double pxx = vol * sxx, pxy = vol * sxy, pyx = vol * sxy, pyy = vol * syy;
-    if constexpr (Finite)
-    {
-      pxx = vol * ((1 + hxx) * sxx + hxy * sxy), pxy = vol * ((1 + hxx) * sxy + hxy * syy);
-      pyx = vol * (hyx * sxx + (1 + hyy) * sxy), pyy = vol * (hyx * sxy + (1 + hyy) * syy);
-    }
-    // f_i = V P grad N_i
-    f[2 * n0] += pxx * b0 + pxy * c0;
-    f[2 * n0 + 1] += pyx * b0 + pyy * c0;
-    f[2 * n1] += pxx * b1 + pxy * c1;
-    f[2 * n1 + 1] += pyx * b1 + pyy * c1;
-    f[2 * n2] += pxx * b2 + pxy * c2;
-    f[2 * n2 + 1] += pyx * b2 + pyy * c2;
+      energy += 0.5 * k.vol * (sxx * k.exx + syy * k.eyy + sxy * k.gxy);
+    scatter_forces<Finite>(k, sxx, syy, sxy, f);
   }
   return energy;
 }
@@ -342,56 +368,26 @@ double tri3_forces_failure(std::int32_t e0, std::int32_t e1, const std::int32_t*
   double energy = 0;
   for (std::int32_t e = e0; e < e1; ++e)
   {
-    const std::int32_t n0 = conn[3 * e], n1 = conn[3 * e + 1], n2 = conn[3 * e + 2];
-    const double* g = geom + 5 * static_cast<std::size_t>(e);
-    const double b0 = g[0], b1 = g[1], b2 = -g[0] - g[1];
-    const double c0 = g[2], c1 = g[3], c2 = -g[2] - g[3];
-    const double vol = g[4];
-    const double ux0 = u[2 * n0], uy0 = u[2 * n0 + 1];
-    const double ux1 = u[2 * n1], uy1 = u[2 * n1 + 1];
-    const double ux2 = u[2 * n2], uy2 = u[2 * n2 + 1];
-    const double hxx = b0 * ux0 + b1 * ux1 + b2 * ux2, hxy = c0 * ux0 + c1 * ux1 + c2 * ux2;
-    const double hyx = b0 * uy0 + b1 * uy1 + b2 * uy2, hyy = c0 * uy0 + c1 * uy1 + c2 * uy2;
-    double exx = hxx, eyy = hyy, gxy = hxy + hyx;
-    if constexpr (Finite)
-    {
-      exx += 0.5 * (hxx * hxx + hyx * hyx);
-      eyy += 0.5 * (hxy * hxy + hyy * hyy);
-      gxy += hxx * hxy + hyx * hyy;
-    }
-    double sxx, syy, sxy, w;
-    const SectionFailureData& d = ctx.fd[sec[e]];
-    {
-      const double* q = qtab + 6 * sec[e];
-      sxx = q[0] * exx + q[1] * eyy + q[2] * gxy;
-      syy = q[1] * exx + q[3] * eyy + q[4] * gxy;
-      sxy = q[2] * exx + q[4] * eyy + q[5] * gxy;
-      w = 0.5 * vol * (sxx * exx + syy * eyy + sxy * gxy);
-    }
+    const Kinematics k = kinematics<Finite>(e, conn, geom, u);
+    const double* q = qtab + 6 * sec[e];
+    double sxx = q[0] * k.exx + q[1] * k.eyy + q[2] * k.gxy;
+    double syy = q[1] * k.exx + q[3] * k.eyy + q[4] * k.gxy;
+    double sxy = q[2] * k.exx + q[4] * k.eyy + q[5] * k.gxy;
+    double w = 0.5 * k.vol * (sxx * k.exx + syy * k.eyy + sxy * k.gxy);
     // An element that never yielded has no plastic strain: its elastic
     // stress is checked against the criterion in global axes; only those
     // beyond it, or with a history, go through the return.
+    const SectionFailureData& d = ctx.fd[sec[e]];
     if (d.enabled &&
         (ctx.st->kappa_u[e] != 0 ||
          0.5 * (d.Pg[0] * sxx * sxx + 2 * d.Pg[1] * sxx * syy + 2 * d.Pg[2] * sxx * sxy +
                 d.Pg[3] * syy * syy + 2 * d.Pg[4] * syy * sxy + d.Pg[5] * sxy * sxy) +
                  d.pg[0] * sxx + d.pg[1] * syy + d.pg[2] * sxy >
              1))
-      failure_stress(ctx, d, e, vol, exx, eyy, gxy, sxx, syy, sxy, w);
+      failure_stress(ctx, d, e, k.vol, k.exx, k.eyy, k.gxy, sxx, syy, sxy, w);
     if constexpr (Energy)
       energy += w;
-    double pxx = vol * sxx, pxy = vol * sxy, pyx = vol * sxy, pyy = vol * syy;
-    if constexpr (Finite)
-    {
-      pxx = vol * ((1 + hxx) * sxx + hxy * sxy), pxy = vol * ((1 + hxx) * sxy + hxy * syy);
-      pyx = vol * (hyx * sxx + (1 + hyy) * sxy), pyy = vol * (hyx * sxy + (1 + hyy) * syy);
-    }
-    f[2 * n0] += pxx * b0 + pxy * c0;
-    f[2 * n0 + 1] += pyx * b0 + pyy * c0;
-    f[2 * n1] += pxx * b1 + pxy * c1;
-    f[2 * n1 + 1] += pyx * b1 + pyy * c1;
-    f[2 * n2] += pxx * b2 + pxy * c2;
-    f[2 * n2 + 1] += pyx * b2 + pyy * c2;
+    scatter_forces<Finite>(k, sxx, syy, sxy, f);
   }
   return energy;
 }
