@@ -227,3 +227,70 @@ TEST(PlyFailure, PulledStripDissipatesInTheAudit)
     EXPECT_TRUE(s.material_failure().empty()) << s.material_failure();
   }
 }
+
+// Crack direction: a 4 x 4 mm ply pulled across its fibres, with one weaker
+// cell at the centre to seed the crack, cracks along the fibres: the band of
+// failed elements grows through the plate along the fibre direction (its
+// centroids' principal axis within 10 degrees of the fibres) for a 0 and a
+// 90 degree ply.
+TEST(PlyFailure, CrackRunsAlongTheFibres)
+{
+  for (const double angle : {0.0, 90.0})
+  {
+    auto mesh = mesh::make_rectangle(4, 4, 16, 16);
+    auto m = test::model_on(std::move(mesh), test::t300(), angle);
+    m.finite_strain = false;
+    m.sections[0] = ply_section(angle, true, 2.0);
+    auto weak = m.sections[0];
+    weak.name = "seed";
+    weak.failure.strengths.Yt *= 0.9;
+    m.sections.push_back(weak);
+    for (std::int32_t c = 0; c < m.mesh.num_cells(); ++c)
+    {
+      double xc = 0, yc = 0;
+      for (int k = 0; k < 3; ++k)
+        xc += m.mesh.x[2 * m.mesh.cells[3 * c + k]] / 3,
+            yc += m.mesh.x[2 * m.mesh.cells[3 * c + k] + 1] / 3;
+      if (std::abs(xc - 2) < 0.25 && std::abs(yc - 2) < 0.25)
+        m.section_of_cell[c] = 1;
+    }
+    // Pull across the fibres: along y for 0 degrees, along x for 90.
+    const int d = angle == 0 ? 1 : 0;
+    const char* fixed_edge = d == 1 ? "bottom" : "left";
+    const char* pulled_edge = d == 1 ? "top" : "right";
+    test::fix_group(m, fixed_edge, d);
+    m.constraints.push_back({2 * m.mesh.find_group(fixed_edge)->nodes.front() + (1 - d),
+                             model::ConstraintKind::fixed, 0.0, 0, "point"});
+    m.functions.emplace_back("ramp", std::vector<double>{0, 2e-5}, std::vector<double>{0, 1});
+    for (auto n : m.mesh.find_group(pulled_edge)->nodes)
+      m.constraints.push_back({2 * n + d, model::ConstraintKind::velocity, 1000.0, 1, "pull"});
+    m.mass_damping = 2e4;
+    solver::ExplicitSolver s(m);
+    const double t_end = 1.2e-4;
+    while (s.station_time() < t_end)
+      s.step(t_end);
+    // Principal axis of the failed elements' centroids.
+    double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0, n = 0;
+    const auto x = s.coordinates();
+    const auto conn = s.elements().connectivity();
+    for (std::int32_t e = 0; e < s.elements().size(); ++e)
+      if (s.elements().failure_state().failed[e])
+      {
+        double xc = 0, yc = 0;
+        for (int k = 0; k < 3; ++k)
+          xc += x[2 * conn[3 * e + k]] / 3, yc += x[2 * conn[3 * e + k] + 1] / 3;
+        sx += xc, sy += yc, sxx += xc * xc, syy += yc * yc, sxy += xc * yc, n += 1;
+      }
+    ASSERT_GT(n, 8) << "angle " << angle;
+    const double cxx = sxx / n - sx * sx / n / n, cyy = syy / n - sy * sy / n / n,
+                 cxy = sxy / n - sx * sy / n / n;
+    const double axis = 0.5 * std::atan2(2 * cxy, cxx - cyy) * 180 / M_PI;
+    double diff = std::fmod(std::abs(axis - angle), 180.0);
+    diff = std::min(diff, 180 - diff);
+    std::printf("ply %.0f deg: %.0f failed elements, band axis %.1f deg (off the fibres by %.1f), "
+                "extent %.2f x %.2f mm\n",
+                angle, n, axis, diff, 2 * std::sqrt(std::max(cxx, 0.0)),
+                2 * std::sqrt(std::max(cyy, 0.0)));
+    EXPECT_LT(diff, 10.0) << "angle " << angle;
+  }
+}
