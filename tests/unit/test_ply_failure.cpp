@@ -294,3 +294,66 @@ TEST(PlyFailure, CrackRunsAlongTheFibres)
     EXPECT_LT(diff, 10.0) << "angle " << angle;
   }
 }
+
+// Conservation across topology changes with the failure model on: 300
+// centroid splits of random cells (200 of them already yielded) during the
+// run of a free 90 degree plate stretched across its fibres by an initial
+// velocity field (no supports, so momentum must stay). Total mass to
+// round-off of its sums (1e-13), linear momentum to 1e-12 relative (the
+// issue's), and the children inherit their parent's failure state.
+TEST(PlyFailure, ManySplitsConserveMassAndMomentum)
+{
+  auto mesh = mesh::make_rectangle(4, 2, 16, 8);
+  auto m = test::model_on(std::move(mesh), test::t300(), 90.0);
+  m.finite_strain = false;
+  m.sections[0] = ply_section(90, true, 2.0);
+  // Stretching along x (across the fibres) at 2e4 /s, plus a drift.
+  for (std::int32_t n = 0; n < m.mesh.num_nodes(); ++n)
+  {
+    m.initial_velocity[2 * n] = 2e4 * (m.mesh.x[2 * n] - 2.0) + 300.0;
+    m.initial_velocity[2 * n + 1] = -150.0;
+  }
+  solver::ExplicitSolver s(m);
+  const double mass0 = s.total_mass();
+  s.step();
+  const auto p0 = s.momentum();
+  unsigned seed = 5;
+  int splits = 0;
+  long yielded_children = 0;
+  for (int i = 0; i < 3000; ++i)
+  {
+    s.step();
+    if (i % 10 == 0)
+    {
+      seed = seed * 1664525u + 1013904223u;
+      const auto c = static_cast<std::int32_t>(seed % static_cast<unsigned>(s.elements().size()));
+      const double k_parent = s.elements().failure_state().kappa[c];
+      s.split_cell_at_centroid(c);
+      ++splits;
+      const auto& st = s.elements().failure_state();
+      const auto ne = s.elements().size();
+      EXPECT_EQ(st.kappa[ne - 1], k_parent);
+      EXPECT_EQ(st.kappa[ne - 2], k_parent);
+      yielded_children += k_parent > 0;
+    }
+  }
+  const auto p1 = s.momentum();
+  long failed = 0, yielded = 0;
+  for (std::int32_t e = 0; e < s.elements().size(); ++e)
+  {
+    failed += s.elements().failure_state().failed[e];
+    yielded += s.elements().failure_state().kappa[e] > 0;
+  }
+  const double pscale = mass0 * 2e4 * 2.0;
+  std::printf("%d splits (%ld of yielded cells), %d elements, %ld yielded, %ld failed; mass %.3e "
+              "relative change; momentum change (%.2e, %.2e) relative; energy error %.2e\n",
+              splits, yielded_children, s.elements().size(), yielded, failed,
+              s.total_mass() / mass0 - 1, (p1[0] - p0[0]) / pscale, (p1[1] - p0[1]) / pscale,
+              s.energies().error());
+  EXPECT_EQ(splits, 300);
+  EXPECT_GT(yielded, 0);
+  EXPECT_NEAR(s.total_mass(), mass0, 1e-13 * mass0);
+  EXPECT_NEAR(p1[0], p0[0], 1e-12 * pscale);
+  EXPECT_NEAR(p1[1], p0[1], 1e-12 * pscale);
+  EXPECT_LT(s.energies().error(), 1e-2);
+}
