@@ -93,6 +93,20 @@ std::int32_t nearest_node(const mesh::Mesh& mesh, const std::vector<std::int32_t
   return best;
 }
 
+/// Fix both components of every node of a group.
+void clamp(model::Model& m, const std::string& group)
+{
+  for (const std::int32_t n : m.mesh.find_group(group)->nodes)
+    for (int d = 0; d < 2; ++d)
+    {
+      model::DofConstraint c;
+      c.dof = 2 * n + d;
+      c.kind = model::ConstraintKind::fixed;
+      c.origin = "boundary[0] (" + group + ")";
+      m.constraints.push_back(c);
+    }
+}
+
 /// A cantilever: left edge fixed, -10 N in y at the middle of the right
 /// edge, and an initial bending-like velocity so that every dof is active
 /// from the first step (no zero or subnormal regions ahead of a wave front).
@@ -116,15 +130,7 @@ std::unique_ptr<model::Model> make_model(std::int64_t elements, double angle_deg
   m->sections = {sec};
   m->section_of_cell.assign(static_cast<std::size_t>(m->mesh.num_cells()), 0);
   m->functions = {model::TimeFunction{}};
-  for (const std::int32_t n : m->mesh.find_group("left")->nodes)
-    for (int d = 0; d < 2; ++d)
-    {
-      model::DofConstraint c;
-      c.dof = 2 * n + d;
-      c.kind = model::ConstraintKind::fixed;
-      c.origin = "boundary[0] (left)";
-      m->constraints.push_back(c);
-    }
+  clamp(*m, "left");
   const std::int32_t tip =
       nearest_node(m->mesh, m->mesh.find_group("right")->nodes, s.lx, s.ly / 2);
   m->loads.push_back({2 * tip + 1, -10.0, 0});
@@ -1394,26 +1400,7 @@ std::unique_ptr<model::Model> make_layered_model(bool contact)
   {
     const int nx = p % 2 == 0 ? 1700 : 1417;
     auto ply_mesh = mesh::make_rectangle(length, ply, nx, layers);
-    const auto n0 = m->mesh.num_nodes();
-    const auto c0 = m->mesh.num_cells();
-    for (std::int32_t n = 0; n < ply_mesh.num_nodes(); ++n)
-    {
-      m->mesh.x.push_back(ply_mesh.x[2 * n]);
-      m->mesh.x.push_back(ply_mesh.x[2 * n + 1] + p * ply);
-    }
-    for (auto c : ply_mesh.cells)
-      m->mesh.cells.push_back(c + n0);
-    for (auto g : ply_mesh.groups)
-    {
-      g.name += "_" + std::to_string(p);
-      for (auto& n : g.nodes)
-        n += n0;
-      for (auto& n : g.facets)
-        n += n0;
-      for (auto& c : g.cells)
-        c += c0;
-      m->mesh.groups.push_back(std::move(g));
-    }
+    mesh::append(m->mesh, ply_mesh, 0.0, p * ply, "_" + std::to_string(p));
     m->bodies.push_back("ply" + std::to_string(p));
     m->body_of_cell.insert(m->body_of_cell.end(), static_cast<std::size_t>(ply_mesh.num_cells()),
                            p);
@@ -1451,15 +1438,7 @@ std::unique_ptr<model::Model> make_layered_model(bool contact)
       m->contacts.push_back({p, p + 1, {1e5, 1e5, 0.3}});
   }
   for (int p = 0; p < plies; ++p)
-    for (const std::int32_t n : m->mesh.find_group("left_" + std::to_string(p))->nodes)
-      for (int d = 0; d < 2; ++d)
-      {
-        model::DofConstraint c;
-        c.dof = 2 * n + d;
-        c.kind = model::ConstraintKind::fixed;
-        c.origin = "boundary[0] (left)";
-        m->constraints.push_back(c);
-      }
+    clamp(*m, "left_" + std::to_string(p));
   const std::int32_t nn = m->mesh.num_nodes();
   const double height = plies * ply;
   m->initial_velocity.resize(2 * static_cast<std::size_t>(nn));

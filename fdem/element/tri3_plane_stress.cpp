@@ -9,7 +9,6 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
-#include <tuple>
 
 namespace fdem::element
 {
@@ -397,44 +396,28 @@ void Tri3PlaneStress::add_internal_forces(std::span<const double> u, std::span<d
                                           bool energy, std::span<double> energy_slot,
                                           std::span<double> dissipation_slot) const
 {
+  // The kernel variant is chosen once; every block of every colour runs it.
+  using Elastic = double (*)(std::int32_t, std::int32_t, const std::int32_t*, const double*,
+                             const std::int32_t*, const double*, const double*, double*);
+  using Failure =
+      double (*)(std::int32_t, std::int32_t, const std::int32_t*, const double*,
+                 const std::int32_t*, const double*, const double*, double*, FailureContext&);
+  static constexpr Elastic elastic[8] = {
+      tri3_forces<false, false, false>, tri3_forces<false, false, true>,
+      tri3_forces<false, true, false>,  tri3_forces<false, true, true>,
+      tri3_forces<true, false, false>,  tri3_forces<true, false, true>,
+      tri3_forces<true, true, false>,   tri3_forces<true, true, true>};
+  static constexpr Failure failure[4] = {
+      tri3_forces_failure<false, false>, tri3_forces_failure<false, true>,
+      tri3_forces_failure<true, false>, tri3_forces_failure<true, true>};
+  const Elastic ek = elastic[(energy ? 4 : 0) + (uniform_ ? 2 : 0) + (finite_ ? 1 : 0)];
+  const Failure fk = failure[(energy ? 2 : 0) + (finite_ ? 1 : 0)];
+  FailureContext ctx{fdata_.data(), &state_, lc_.data()};
+
   const std::int32_t ne = size();
   const std::int32_t bs = schedule_.block_size;
   const int ncol = schedule_.num_colours();
   double e_local = 0;
-  if (has_failure_)
-  {
-    FailureContext ctx{fdata_.data(), &state_, lc_.data()};
-    for (int c = 0; c < ncol; ++c)
-    {
-      const std::int32_t b0 = schedule_.colour_offsets[c], b1 = schedule_.colour_offsets[c + 1];
-#pragma omp for schedule(static)
-      for (std::int32_t i = b0; i < b1; ++i)
-      {
-        const std::int32_t blk = schedule_.blocks[i];
-        const std::int32_t e0 = blk * bs, e1 = std::min(ne, e0 + bs);
-        auto* kernel =
-            energy
-                ? (finite_ ? tri3_forces_failure<true, true> : tri3_forces_failure<true, false>)
-                : (finite_ ? tri3_forces_failure<false, true> : tri3_forces_failure<false, false>);
-        e_local += kernel(e0, e1, conn_.data(), geom_.data(), section_.data(), qtab_.data(),
-                          u.data(), f.data(), ctx);
-      }
-    }
-    if (energy)
-      energy_slot[omp_get_thread_num()] += e_local;
-    if (!dissipation_slot.empty())
-      dissipation_slot[omp_get_thread_num()] += ctx.dissipation;
-    if (ctx.bad >= 0)
-    {
-#pragma omp critical(fdem_failure_message)
-      if (bad_return_.empty())
-        bad_return_ = fmt::format(
-            "element {}: the Hoffman return mapping did not converge (trial stress in material "
-            "axes {:.6g}, {:.6g}, {:.6g} MPa)",
-            ctx.bad, ctx.bad_stress[0], ctx.bad_stress[1], ctx.bad_stress[2]);
-    }
-    return;
-  }
   for (int c = 0; c < ncol; ++c)
   {
     const std::int32_t b0 = schedule_.colour_offsets[c], b1 = schedule_.colour_offsets[c + 1];
@@ -443,40 +426,27 @@ void Tri3PlaneStress::add_internal_forces(std::span<const double> u, std::span<d
     {
       const std::int32_t blk = schedule_.blocks[i];
       const std::int32_t e0 = blk * bs, e1 = std::min(ne, e0 + bs);
-      const auto args = std::make_tuple(e0, e1, conn_.data(), geom_.data(), section_.data(),
-                                        qtab_.data(), u.data(), f.data());
-      const int variant = (energy ? 4 : 0) + (uniform_ ? 2 : 0) + (finite_ ? 1 : 0);
-      switch (variant)
-      {
-      case 0:
-        std::apply(tri3_forces<false, false, false>, args);
-        break;
-      case 1:
-        std::apply(tri3_forces<false, false, true>, args);
-        break;
-      case 2:
-        std::apply(tri3_forces<false, true, false>, args);
-        break;
-      case 3:
-        std::apply(tri3_forces<false, true, true>, args);
-        break;
-      case 4:
-        e_local += std::apply(tri3_forces<true, false, false>, args);
-        break;
-      case 5:
-        e_local += std::apply(tri3_forces<true, false, true>, args);
-        break;
-      case 6:
-        e_local += std::apply(tri3_forces<true, true, false>, args);
-        break;
-      default:
-        e_local += std::apply(tri3_forces<true, true, true>, args);
-        break;
-      }
+      e_local += has_failure_ ? fk(e0, e1, conn_.data(), geom_.data(), section_.data(),
+                                   qtab_.data(), u.data(), f.data(), ctx)
+                              : ek(e0, e1, conn_.data(), geom_.data(), section_.data(),
+                                   qtab_.data(), u.data(), f.data());
     }
   }
   if (energy)
     energy_slot[omp_get_thread_num()] += e_local;
+  if (!has_failure_)
+    return;
+  if (!dissipation_slot.empty())
+    dissipation_slot[omp_get_thread_num()] += ctx.dissipation;
+  if (ctx.bad >= 0)
+  {
+#pragma omp critical(fdem_failure_message)
+    if (bad_return_.empty())
+      bad_return_ = fmt::format(
+          "element {}: the Hoffman return mapping did not converge (trial stress in material "
+          "axes {:.6g}, {:.6g}, {:.6g} MPa)",
+          ctx.bad, ctx.bad_stress[0], ctx.bad_stress[1], ctx.bad_stress[2]);
+  }
 }
 
 double Tri3PlaneStress::strain_energy(std::span<const double> u) const

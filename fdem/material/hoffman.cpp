@@ -138,10 +138,7 @@ inline double dissipated_to(const Softening& soft, double kappa)
   const double k = std::min(kappa, soft.kappa_u);
   return soft.ft * (k - 0.5 * k * k / soft.kappa_u);
 }
-} // namespace
 
-namespace
-{
 /// The stress of the return at multiplier dl for the surface sbar:
 /// (C^-1 + dl P) s = C^-1 s_trial - dl sbar p, with C^-1 and P block
 /// diagonal (normal 2x2, shear 1x1; Ci row-major 3x3).

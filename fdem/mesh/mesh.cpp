@@ -176,4 +176,28 @@ Mesh make_rectangle(double lx, double ly, int nx, int ny)
   return m;
 }
 
+void append(Mesh& target, const Mesh& part, double dx, double dy, const std::string& suffix)
+{
+  const auto n0 = target.num_nodes();
+  const auto c0 = target.num_cells();
+  for (std::int32_t n = 0; n < part.num_nodes(); ++n)
+  {
+    target.x.push_back(part.x[2 * n] + dx);
+    target.x.push_back(part.x[2 * n + 1] + dy);
+  }
+  for (auto c : part.cells)
+    target.cells.push_back(c + n0);
+  for (auto g : part.groups)
+  {
+    g.name += suffix;
+    for (auto& n : g.nodes)
+      n += n0;
+    for (auto& n : g.facets)
+      n += n0;
+    for (auto& c : g.cells)
+      c += c0;
+    target.groups.push_back(std::move(g));
+  }
+}
+
 } // namespace fdem::mesh

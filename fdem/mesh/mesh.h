@@ -74,4 +74,10 @@ void reorder_for_locality(Mesh& mesh);
 /// need no gmsh.
 Mesh make_rectangle(double lx, double ly, int nx, int ny);
 
+/// Append `part` (same cell type, 2D) to `target`: its nodes shifted by
+/// (dx, dy), its cells, and its groups renamed NAME + suffix. The nodes are
+/// new ones, not merged with target's: the two meshes stay disconnected
+/// (as plies of separate bodies, built in code by tests and benchmarks).
+void append(Mesh& target, const Mesh& part, double dx, double dy, const std::string& suffix);
+
 } // namespace fdem::mesh

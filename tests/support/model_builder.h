@@ -94,26 +94,7 @@ inline void fix_group(model::Model& m, const char* group, int component)
 inline model::Model two_bodies(mesh::Mesh a, mesh::Mesh b, double dx, double dy,
                                const material::ElasticMaterial& mat, contact::ContactLaw law)
 {
-  const auto na = a.num_nodes();
-  const auto ca = a.num_cells();
-  for (std::int32_t n = 0; n < b.num_nodes(); ++n)
-  {
-    a.x.push_back(b.x[2 * n] + dx);
-    a.x.push_back(b.x[2 * n + 1] + dy);
-  }
-  for (auto c : b.cells)
-    a.cells.push_back(c + na);
-  for (auto g : b.groups)
-  {
-    g.name += "_b";
-    for (auto& n : g.nodes)
-      n += na;
-    for (auto& n : g.facets)
-      n += na;
-    for (auto& c : g.cells)
-      c += ca;
-    a.groups.push_back(std::move(g));
-  }
+  mesh::append(a, b, dx, dy, "_b");
   auto m = test::model_on(std::move(a), mat);
   m.bodies = {"a", "b"};
   m.body_of_cell.assign(m.mesh.num_cells(), 0);

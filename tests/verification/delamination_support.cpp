@@ -1,6 +1,7 @@
 #include "delamination_support.h"
 
 #include "io/atomic_file.h"
+#include "material/material_library.h"
 #include "mesh/mesh.h"
 
 #include <fmt/format.h>
@@ -12,6 +13,13 @@
 
 namespace fdem::verification
 {
+
+material::ElasticMaterial as4_peek()
+{
+  static const auto mat =
+      material::read_material_library(material::default_library_path()).at("AS4/PEEK");
+  return mat;
+}
 
 double Curve::peak_load() const
 {

@@ -16,21 +16,8 @@
 namespace fdem::verification
 {
 
-/// AS4/PEEK (verification.md): ply and interface.
-inline material::ElasticMaterial as4_peek()
-{
-  material::ElasticMaterial m;
-  m.name = "AS4/PEEK";
-  m.orthotropic = true;
-  m.E1 = 122700;
-  m.E2 = m.E3 = 10100;
-  m.G12 = m.G13 = 5500;
-  m.nu12 = m.nu13 = 0.25;
-  m.nu23 = 0.45;
-  m.G23 = m.E2 / (2 * (1 + m.nu23));
-  m.rho = 1.57e-9;
-  return m;
-}
+/// AS4/PEEK (verification.md) from the bundled material library.
+material::ElasticMaterial as4_peek();
 
 /// A load-displacement curve sampled during a run.
 struct Curve
