@@ -1562,6 +1562,137 @@ BENCHMARK(BM_ply_failure_step)
     ->Unit(benchmark::kMicrosecond);
 
 // ---------------------------------------------------------------------------
+// Crack formation (Figure 4): the cost of a topology change, and the steps
+// after many of them
+
+/// The 100k-element cantilever as a T300 ply with the failure model
+/// (cracks by splitting) and self-contact, finite kinematics.
+std::unique_ptr<model::Model> make_crack_model()
+{
+  auto model = make_model(big_mesh, 0);
+  model->finite_strain = true;
+  const auto mat = t300();
+  auto& f = model->sections[0].failure;
+  f.enabled = true;
+  f.strengths.Xt = 1730, f.strengths.Xc = 1380, f.strengths.Yt = 66.5, f.strengths.Yc = 26.8;
+  f.strengths.S12 = 133.7;
+  f.Qm = material::plane_stress_stiffness(mat);
+  f.E1 = mat.E1, f.E2 = mat.E2, f.G12 = mat.G12;
+  f.Gf_fibre = 40, f.Gf_matrix = 2;
+  f.crack = mesh::CrackMethod::split;
+  model->contacts.push_back({0, 0, contact::ContactLaw{1e5, 1e5, 0.3}});
+  return model;
+}
+
+/// The cells met by a vertical line x = x0 from the bottom edge up to
+/// height h (one request each, crack direction along y).
+std::vector<mesh::CrackRequest> crack_line(const solver::ExplicitSolver& s, double x0, double h)
+{
+  std::vector<mesh::CrackRequest> r;
+  const auto x = s.coordinates();
+  const auto cells = s.cells();
+  for (std::size_t c = 0; c < cells.size() / 3; ++c)
+  {
+    double lo = 1e300, hi = -1e300, yc = 0;
+    for (int k = 0; k < 3; ++k)
+    {
+      const std::int32_t n = cells[3 * c + k];
+      lo = std::min(lo, x[2 * n]), hi = std::max(hi, x[2 * n]);
+      yc += x[2 * n + 1] / 3;
+    }
+    if (lo < x0 && hi > x0 && yc < h)
+      r.push_back({static_cast<std::int32_t>(c), 0.0, 1.0});
+  }
+  return r;
+}
+
+/// One batch of cracks through Arg cells along a vertical line from the
+/// free bottom edge (the mesh, masses, schedule, contact and stable step
+/// rebuilt once per batch, as after the elements that fail in one step).
+/// Time per batch; counters: cracks/s, new nodes and cells per batch.
+void BM_crack_batch(benchmark::State& state)
+{
+  const auto model = make_crack_model();
+  const auto cells_per_batch = static_cast<double>(state.range(0));
+  const double h = 100.0 / 224;
+  long cracks = 0, batches = 0;
+  for (auto _ : state)
+  {
+    state.PauseTiming();
+    auto s = std::make_unique<solver::ExplicitSolver>(*model, 1);
+    s->step();
+    const auto req = crack_line(*s, 50.0 + 0.3 * h, (cells_per_batch / 2 - 0.01) * h);
+    state.ResumeTiming();
+    s->form_cracks(req);
+    state.PauseTiming();
+    cracks += s->crack_stats().cracks;
+    ++batches;
+    s.reset();
+    state.ResumeTiming();
+  }
+  state.counters["cracks/batch"] = static_cast<double>(cracks) / static_cast<double>(batches);
+  state.counters["cracks/s"] =
+      benchmark::Counter(static_cast<double>(cracks), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_crack_batch)->Arg(2)->Arg(200)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+/// The step after 10,000 cracks through elements (100 cracks of 100
+/// elements from the bottom edge, one batch each), against the same mesh
+/// built from the start (mode 1: the cracked solver's cells and nodes as a
+/// new model, renumbered for locality like any model read from a file).
+/// Counters as BM_elastic_step; "cells" after the cracks.
+void BM_step_after_cracks(benchmark::State& state)
+{
+  const bool rebuilt = state.range(0) != 0;
+  const auto model = make_crack_model();
+  auto s = std::make_unique<solver::ExplicitSolver>(*model, 1);
+  s->step();
+  const double h = 100.0 / 224;
+  for (int k = 0; k < 100; ++k)
+    s->form_cracks(crack_line(*s, 1.0 + 0.98 * k + 0.3 * h, 49.99 * h));
+  const long cracks = s->crack_stats().cracks;
+  std::unique_ptr<model::Model> fresh;
+  if (rebuilt)
+  {
+    fresh = make_crack_model();
+    auto& m = *fresh;
+    m.mesh.x.assign(s->coordinates().begin(), s->coordinates().end());
+    m.mesh.cells.assign(s->cells().begin(), s->cells().end());
+    m.mesh.groups.clear();
+    // Renumbered for locality as a mesh read from a file is; then the same
+    // clamp (by position) and the same initial velocity field.
+    mesh::reorder_for_locality(m.mesh);
+    m.section_of_cell.assign(static_cast<std::size_t>(m.mesh.num_cells()), 0);
+    m.constraints.clear();
+    m.loads.clear();
+    m.initial_velocity.assign(m.mesh.x.size(), 0.0);
+    for (std::int32_t n = 0; n < m.mesh.num_nodes(); ++n)
+    {
+      const double xr = m.mesh.x[2 * n] / 100.0, yr = m.mesh.x[2 * n + 1] / 100.0;
+      m.initial_velocity[2 * n] = 100.0 * (yr - 0.5) * std::cos(0.5 * std::numbers::pi * xr);
+      m.initial_velocity[2 * n + 1] = -1000.0 * std::sin(0.5 * std::numbers::pi * xr);
+      if (m.mesh.x[2 * n] < 1e-9)
+        for (int d = 0; d < 2; ++d)
+          m.constraints.push_back({2 * n + d, model::ConstraintKind::fixed, 0.0, 0, "left"});
+    }
+    s = std::make_unique<solver::ExplicitSolver>(m, 1);
+  }
+  for (int i = 0; i < warmup_steps; ++i)
+    s->step();
+  timed_steps(state, static_cast<std::int64_t>(s->cells().size() / 3), [&s] { s->step(); });
+  state.counters["cracks"] = static_cast<double>(cracks);
+  state.counters["cells"] = static_cast<double>(s->cells().size() / 3);
+  state.counters["B/elem"] =
+      static_cast<double>(s->memory_bytes()) / static_cast<double>(s->cells().size() / 3);
+}
+BENCHMARK(BM_step_after_cracks)
+    ->ArgName("rebuilt")
+    ->Arg(0)
+    ->Arg(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);
+
+// ---------------------------------------------------------------------------
 // The plastic return on its own (Hoffman, plane stress, softening)
 
 /// 4096 material points of a T300 ply, each 0.1% to 2% beyond its softened

@@ -15,6 +15,7 @@ add_library(fdem
   model/model_file.cpp
   model/time_function.cpp
   mesh/bodies.cpp
+  mesh/crack_former.cpp
   contact/penalty_contact.cpp
   contact/cohesive_law.cpp
   contact/bonded_interface.cpp

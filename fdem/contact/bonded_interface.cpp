@@ -252,6 +252,84 @@ double BondedInterfaces2D::max_omega_squared(std::span<const double> node_mass) 
   return w2;
 }
 
+void BondedInterfaces2D::remap(const mesh::Boundary& boundary, std::span<const double> x0,
+                               std::int32_t num_old_nodes,
+                               std::span<const mesh::NodeRecipe> new_nodes)
+{
+  const auto nn = static_cast<std::int32_t>(x0.size() / 2);
+  bonded_.resize(static_cast<std::size_t>(nn), 0);
+  bond_count_.resize(static_cast<std::size_t>(nn), 0);
+  if (new_nodes.empty() || node_.empty())
+    return;
+  auto bindex = [&](std::int32_t n) -> std::int32_t
+  {
+    const auto it = std::lower_bound(boundary.nodes.begin(), boundary.nodes.end(), n);
+    return it != boundary.nodes.end() && *it == n
+               ? static_cast<std::int32_t>(it - boundary.nodes.begin())
+               : -1;
+  };
+  auto is_segment = [&](std::int32_t a, std::int32_t b)
+  {
+    const std::int32_t i = bindex(a);
+    if (i < 0)
+      return false;
+    for (std::int32_t k = boundary.node_offsets[i]; k < boundary.node_offsets[i + 1]; ++k)
+    {
+      const std::int32_t s = boundary.node_segments[k];
+      if (boundary.segments[2 * s] == a && boundary.segments[2 * s + 1] == b)
+        return true;
+    }
+    return false;
+  };
+  std::vector<std::uint8_t> in(static_cast<std::size_t>(nn), 0);
+  std::vector<std::int32_t> members;
+  for (std::size_t i = 0; i < node_.size(); ++i)
+  {
+    const std::int32_t a = seg_a_[i], b = seg_b_[i];
+    if (is_segment(a, b))
+      continue;
+    // The nodes that descend from a and b: their copies and the nodes
+    // inserted between them (recipes come after their parents).
+    members = {a, b};
+    in[a] = in[b] = 1;
+    for (std::size_t k = 0; k < new_nodes.size(); ++k)
+    {
+      const auto& r = new_nodes[k];
+      if (in[r.a] && in[r.b])
+      {
+        const auto n = static_cast<std::int32_t>(num_old_nodes + k);
+        in[n] = 1;
+        members.push_back(n);
+      }
+    }
+    const double px = (1 - xi_[i]) * x0[2 * a] + xi_[i] * x0[2 * b];
+    const double py = (1 - xi_[i]) * x0[2 * a + 1] + xi_[i] * x0[2 * b + 1];
+    double best = std::numeric_limits<double>::infinity();
+    for (const std::int32_t m : members)
+    {
+      const std::int32_t bi = bindex(m);
+      if (bi < 0)
+        continue;
+      for (std::int32_t k = boundary.node_offsets[bi]; k < boundary.node_offsets[bi + 1]; ++k)
+      {
+        const std::int32_t s = boundary.node_segments[k];
+        const std::int32_t sa = boundary.segments[2 * s], sb = boundary.segments[2 * s + 1];
+        if (!in[sa] || !in[sb])
+          continue;
+        const double ex = x0[2 * sb] - x0[2 * sa], ey = x0[2 * sb + 1] - x0[2 * sa + 1];
+        const double l2 = ex * ex + ey * ey;
+        const double t =
+            std::clamp(((px - x0[2 * sa]) * ex + (py - x0[2 * sa + 1]) * ey) / l2, 0.0, 1.0);
+        const double d = std::hypot(x0[2 * sa] + t * ex - px, x0[2 * sa + 1] + t * ey - py);
+        if (d < best)
+          best = d, seg_a_[i] = sa, seg_b_[i] = sb, xi_[i] = t;
+      }
+    }
+    for (const std::int32_t m : members)
+      in[m] = 0;
+  }
+}
+
 std::size_t BondedInterfaces2D::memory_bytes() const
 {
   auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };

@@ -6,6 +6,7 @@
 
 #include "contact/cohesive_law.h"
 #include "mesh/bodies.h"
+#include "mesh/crack_former.h"
 
 #include <cstdint>
 #include <span>
@@ -55,6 +56,14 @@ public:
   /// Nodes that still hold an intact (not failed) bond: contact leaves them
   /// to the bond.
   std::span<const std::uint8_t> bonded_nodes() const { return bonded_; }
+
+  /// After a topology change (mesh/crack_former.h): a bond whose segment
+  /// was cut, or whose segment end was separated, moves to the boundary
+  /// segment of the new mesh that holds its bond point (new xi); per-node
+  /// arrays grow for the new nodes (which hold no bond). The bonded node
+  /// itself keeps its bond when it is separated (its copies are free).
+  void remap(const mesh::Boundary& boundary, std::span<const double> x0, std::int32_t num_old_nodes,
+             std::span<const mesh::NodeRecipe> new_nodes);
 
   /// Largest squared frequency a bond spring adds to a node (2 K A / m).
   double max_omega_squared(std::span<const double> node_mass) const;

@@ -1,9 +1,11 @@
 #include "contact/penalty_contact.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <unordered_map>
 
 namespace fdem::contact
 {
@@ -12,11 +14,25 @@ void PenaltyContact2D::build(const mesh::Boundary& boundary,
                              std::span<const std::int32_t> node_body,
                              std::span<const double> segment_thickness, std::span<const double> x0,
                              int num_bodies, std::vector<ContactLaw> laws,
-                             std::vector<std::int32_t> pair_law)
+                             std::vector<std::int32_t> pair_law, std::span<const double> u)
 {
   laws_ = std::move(laws);
   pair_law_ = std::move(pair_law);
   num_bodies_ = num_bodies;
+  // The contacts in force before a rebuild during the run, by mesh nodes:
+  // they go on with their history on the segment that still joins the same
+  // two nodes (else a contact would need a new crossing to start again).
+  struct Carried
+  {
+    std::int32_t node, a, b;
+    double xi, tau;
+  };
+  std::vector<Carried> carried;
+  if (!u.empty())
+    for (std::size_t k = 0; k < cand_node_.size(); ++k)
+      if (cand_active_[k])
+        carried.push_back({node_[cand_node_[k]], seg_[2 * cand_seg_[k]], seg_[2 * cand_seg_[k] + 1],
+                           cand_xi_[k], cand_tau_[k]});
   std::vector<std::uint8_t> takes_part(num_bodies, 0);
   for (int a = 0; a < num_bodies; ++a)
     for (int b = 0; b < num_bodies; ++b)
@@ -84,10 +100,13 @@ void PenaltyContact2D::build(const mesh::Boundary& boundary,
   seg_bidx_.resize(seg_.size());
   for (std::size_t e = 0; e < seg_.size(); ++e)
     seg_bidx_[e] = index_of(seg_[e]);
+  // The positions of the previous step: the current ones during a run
+  // (the crossing test compares with them), the reference ones at the start.
   x_prev_.resize(2 * static_cast<std::size_t>(nb));
   for (std::int32_t j = 0; j < nb; ++j)
-    x_prev_[2 * j] = x0[2 * node_[j]], x_prev_[2 * j + 1] = x0[2 * node_[j] + 1];
-  first_call_ = true;
+    for (int d = 0; d < 2; ++d)
+      x_prev_[2 * j + d] = x0[2 * node_[j] + d] + (u.empty() ? 0.0 : u[2 * node_[j] + d]);
+  first_call_ = u.empty();
   // The skin: half the mean segment length. The list stays valid while no
   // boundary node has moved more than skin / 2 since it was built.
   skin_ = ns > 0 ? 0.5 * sum_len / ns : 0;
@@ -96,6 +115,33 @@ void PenaltyContact2D::build(const mesh::Boundary& boundary,
   cand_xi_.clear();
   cand_tau_.clear();
   cand_active_.clear();
+  if (!carried.empty())
+  {
+    // As if they were the previous Verlet list: the first rebuild takes
+    // over their history (pairs sorted by boundary node, then segment).
+    std::unordered_map<std::uint64_t, std::int32_t> seg_of;
+    for (std::int32_t e = 0; e < ns; ++e)
+      seg_of[(std::uint64_t(std::uint32_t(seg_[2 * e])) << 32) | std::uint32_t(seg_[2 * e + 1])] =
+          e;
+    std::vector<std::array<double, 4>> pairs; // node index, segment, xi, tau
+    for (const auto& c : carried)
+    {
+      const auto it = seg_of.find((std::uint64_t(std::uint32_t(c.a)) << 32) | std::uint32_t(c.b));
+      const auto jt = std::lower_bound(node_.begin(), node_.end(), c.node);
+      if (it == seg_of.end() || jt == node_.end() || *jt != c.node)
+        continue;
+      pairs.push_back({double(jt - node_.begin()), double(it->second), c.xi, c.tau});
+    }
+    std::sort(pairs.begin(), pairs.end());
+    for (const auto& q : pairs)
+    {
+      cand_node_.push_back(static_cast<std::int32_t>(q[0]));
+      cand_seg_.push_back(static_cast<std::int32_t>(q[1]));
+      cand_xi_.push_back(q[2]);
+      cand_tau_.push_back(q[3]);
+      cand_active_.push_back(1);
+    }
+  }
   built_ = false;
 }
 

@@ -36,9 +36,15 @@ public:
   /// + b] is an index into `laws` or -1 (symmetric; a == b is self-contact).
   /// `segment_thickness` is the out-of-plane thickness of each boundary
   /// segment's cell. Only the boundary of bodies that take part is kept.
+  /// During a run (after a topology change) `u` is the current displacement:
+  /// new contacts then need a crossing from the current positions, and the
+  /// contacts in force go on (with their friction history) on the segments
+  /// that still join the same two nodes; at the
+  /// start (u empty) bodies that touch are found in contact.
   void build(const mesh::Boundary& boundary, std::span<const std::int32_t> node_body,
              std::span<const double> segment_thickness, std::span<const double> x0, int num_bodies,
-             std::vector<ContactLaw> laws, std::vector<std::int32_t> pair_law);
+             std::vector<ContactLaw> laws, std::vector<std::int32_t> pair_law,
+             std::span<const double> u = {});
 
   bool empty() const { return seg_.empty(); }
 

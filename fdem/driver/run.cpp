@@ -117,6 +117,8 @@ RunSummary run(const model::Model& model, const RunOptions& options)
         h += fmt::format(",{}.{}", p.name, q);
     for (const auto& g : model.reaction_groups)
       h += fmt::format(",R.{0}.x,R.{0}.y", csv_name(g));
+    if (solver.forms_cracks())
+      h += ",fragments,cracks";
     history.write(h + "\n");
     // The columns of the issue first, then the parts of `dissipated`, then
     // the fracture energy of each bonded interface.
@@ -198,6 +200,13 @@ RunSummary run(const model::Model& model, const RunOptions& options)
       xdmf.cell_scalar("failed", cell_b);
       xdmf.cell_scalar("failure_mode", cell_c);
       xdmf.cell_tensor("plastic_strain_ply", cell_t);
+      if (solver.forms_cracks())
+      {
+        // The fragment (connected component) of every cell.
+        const auto frag = solver.fragment_of_cell();
+        cell_a.assign(frag.begin(), frag.end());
+        xdmf.cell_scalar("fragment", cell_a);
+      }
     }
     if (!solver.bonds().empty())
     {
@@ -251,13 +260,18 @@ RunSummary run(const model::Model& model, const RunOptions& options)
     {
       // Force the supports apply, summed per group (at the station t_n).
       reaction_sum.assign(2 * model.reaction_groups.size(), 0.0);
+      // The solver's constraints: the model's and those of node copies
+      // made by cracks.
       const auto r = solver.reactions();
-      for (std::size_t i = 0; i < model.constraints.size(); ++i)
-        if (const auto g = model.constraints[i].reaction_group; g >= 0)
-          reaction_sum[2 * static_cast<std::size_t>(g) + model.constraints[i].dof % 2] += r[i];
+      const auto& cons = solver.constraints();
+      for (std::size_t i = 0; i < cons.size(); ++i)
+        if (const auto g = cons[i].reaction_group; g >= 0)
+          reaction_sum[2 * static_cast<std::size_t>(g) + cons[i].dof % 2] += r[i];
       for (const double f : reaction_sum)
         row += fmt::format(",{:.12g}", f);
     }
+    if (solver.forms_cracks())
+      row += fmt::format(",{},{}", solver.fragments(), solver.crack_stats().cracks);
     history.write(row + "\n");
     ++sum.history_rows;
   };
@@ -408,6 +422,19 @@ RunSummary run(const model::Model& model, const RunOptions& options)
     j["contact"] = {{"candidates", solver.contact().stats().candidates},
                     {"active", solver.contact().stats().active},
                     {"rebuilds", solver.contact().stats().rebuilds}};
+  if (solver.forms_cracks())
+  {
+    const auto& c = solver.crack_stats();
+    j["fracture"] = {{"fragments", solver.fragments()},
+                     {"cracks", c.cracks},
+                     {"through_elements", c.splits},
+                     {"along_edges", c.along_edges},
+                     {"refused", c.refused},
+                     {"detached", c.detached},
+                     {"opened", c.opened},
+                     {"separated_nodes", c.separated_nodes},
+                     {"min_jacobian", solver.elements().min_jacobian(solver.displacement())}};
+  }
   io::write_file_atomic(options.out_dir / "run.json", j.dump(2) + "\n");
   return sum;
 }

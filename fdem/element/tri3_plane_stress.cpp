@@ -159,6 +159,8 @@ void Tri3PlaneStress::build_failure(std::span<const double> x, const std::string
   state_.kappa_u.assign(ne, 0.0);
   state_.mode.assign(ne, 0);
   state_.failed.assign(ne, 0);
+  state_.crack_slot.assign(ne, -1);
+  state_.crack_g.clear();
 }
 
 void Tri3PlaneStress::inherit_failure_state(const FailureState& old,
@@ -176,6 +178,13 @@ void Tri3PlaneStress::inherit_failure_state(const FailureState& old,
     state_.kappa[e] = old.kappa[p];
     state_.mode[e] = old.mode[p];
     state_.failed[e] = old.failed[p];
+    if (!old.crack_slot.empty() && old.crack_slot[p] >= 0)
+    {
+      // The same deformation as the parent: the same opening configuration.
+      state_.crack_slot[e] = static_cast<std::int32_t>(state_.crack_g.size() / 4);
+      const double* g = &old.crack_g[4 * static_cast<std::size_t>(old.crack_slot[p])];
+      state_.crack_g.insert(state_.crack_g.end(), g, g + 4);
+    }
     // kappa_u depends on the band width of the element itself.
     if (old.kappa_u[p] > 0)
     {
@@ -302,9 +311,18 @@ inline void failure_stress(FailureContext& ctx, const SectionFailureData& d, std
                          2 * cs * (eyy - exx) + (cc - ss) * gxy};
   double* ep = &st.eps_p[3 * static_cast<std::size_t>(e)];
   double sm[3] = {0, 0, 0};
-  if (st.failed[e])
+  if (st.failed[e] == 1)
   {
     ep[0] = eps[0], ep[1] = eps[1], ep[2] = eps[2];
+  }
+  else if (st.failed[e] == 2)
+  {
+    // Cracked: the crack is a discontinuity of the mesh now; the element is
+    // elastic about the plastic strain it had when its crack opened.
+    const auto& Q = d.Qm;
+    const double ee[3] = {eps[0] - ep[0], eps[1] - ep[1], eps[2] - ep[2]};
+    for (int i = 0; i < 3; ++i)
+      sm[i] = Q[3 * i] * ee[0] + Q[3 * i + 1] * ee[1] + Q[3 * i + 2] * ee[2];
   }
   else
   {
@@ -356,6 +374,39 @@ inline void failure_stress(FailureContext& ctx, const SectionFailureData& d, std
   sxy = cs * (sm[0] - sm[1]) + (cc - ss) * sm[2];
 }
 
+/// Second Piola-Kirchhoff stress (global axes, reference configuration)
+/// and elastic energy of a cracked element under finite kinematics: elastic
+/// about the configuration in which its crack opened (FailureState::crack_slot):
+/// F_e = F G with G = U0^-1, E_e = (F_e^T F_e - I) / 2, S_e = Q E_e in ply
+/// axes, W = V det U0 S_e:E_e / 2, S = det U0 G S_e G.
+inline void cracked_stress(const SectionFailureData& d, const double* g, const Kinematics& k,
+                           double& sxx, double& syy, double& sxy, double& w)
+{
+  const double g11 = g[0], g12 = g[1], g22 = g[2], detU = g[3];
+  const double f11 = 1 + k.hxx, f12 = k.hxy, f21 = k.hyx, f22 = 1 + k.hyy;
+  const double e11 = f11 * g11 + f12 * g12, e12 = f11 * g12 + f12 * g22;
+  const double e21 = f21 * g11 + f22 * g12, e22 = f21 * g12 + f22 * g22;
+  const double exx = 0.5 * (e11 * e11 + e21 * e21 - 1), eyy = 0.5 * (e12 * e12 + e22 * e22 - 1);
+  const double gxy = e11 * e12 + e21 * e22;
+  const double c = d.c, s = d.s, cc = c * c, ss = s * s, cs = c * s;
+  const double em[3] = {cc * exx + ss * eyy + cs * gxy, ss * exx + cc * eyy - cs * gxy,
+                        2 * cs * (eyy - exx) + (cc - ss) * gxy};
+  const auto& Q = d.Qm;
+  double sm[3];
+  for (int i = 0; i < 3; ++i)
+    sm[i] = Q[3 * i] * em[0] + Q[3 * i + 1] * em[1] + Q[3 * i + 2] * em[2];
+  w = 0.5 * k.vol * detU * (sm[0] * em[0] + sm[1] * em[1] + sm[2] * em[2]);
+  const double ex = cc * sm[0] + ss * sm[1] - 2 * cs * sm[2];
+  const double ey = ss * sm[0] + cc * sm[1] + 2 * cs * sm[2];
+  const double exy = cs * (sm[0] - sm[1]) + (cc - ss) * sm[2];
+  // S = det U0 G S_e G (G symmetric)
+  const double a11 = g11 * ex + g12 * exy, a12 = g11 * exy + g12 * ey;
+  const double a21 = g12 * ex + g22 * exy, a22 = g12 * exy + g22 * ey;
+  sxx = detU * (a11 * g11 + a12 * g12);
+  sxy = detU * (a11 * g12 + a12 * g22);
+  syy = detU * (a21 * g12 + a22 * g22);
+}
+
 /// tri3_forces for element sets with failure models: sections without one
 /// are elastic, the others go through failure_stress.
 template <bool Energy, bool Finite>
@@ -377,12 +428,15 @@ double tri3_forces_failure(std::int32_t e0, std::int32_t e1, const std::int32_t*
     // stress is checked against the criterion in global axes; only those
     // beyond it, or with a history, go through the return.
     const SectionFailureData& d = ctx.fd[sec[e]];
-    if (d.enabled &&
-        (ctx.st->kappa_u[e] != 0 ||
-         0.5 * (d.Pg[0] * sxx * sxx + 2 * d.Pg[1] * sxx * syy + 2 * d.Pg[2] * sxx * sxy +
-                d.Pg[3] * syy * syy + 2 * d.Pg[4] * syy * sxy + d.Pg[5] * sxy * sxy) +
-                 d.pg[0] * sxx + d.pg[1] * syy + d.pg[2] * sxy >
-             1))
+    if (Finite && d.enabled && ctx.st->failed[e] == 2)
+      cracked_stress(d, &ctx.st->crack_g[4 * static_cast<std::size_t>(ctx.st->crack_slot[e])], k,
+                     sxx, syy, sxy, w);
+    else if (d.enabled &&
+             (ctx.st->kappa_u[e] != 0 ||
+              0.5 * (d.Pg[0] * sxx * sxx + 2 * d.Pg[1] * sxx * syy + 2 * d.Pg[2] * sxx * sxy +
+                     d.Pg[3] * syy * syy + 2 * d.Pg[4] * syy * sxy + d.Pg[5] * sxy * sxy) +
+                      d.pg[0] * sxx + d.pg[1] * syy + d.pg[2] * sxy >
+                  1))
       failure_stress(ctx, d, e, k.vol, k.exx, k.eyy, k.gxy, sxx, syy, sxy, w);
     if constexpr (Energy)
       energy += w;
@@ -574,12 +628,18 @@ void Tri3PlaneStress::strain_stress(std::span<const double> u, std::span<double>
                             ss * exx + cc * eyy - cs * gxy - ep[1],
                             2 * cs * (eyy - exx) + (cc - ss) * gxy - ep[2]};
       double sm[3] = {0, 0, 0};
-      if (!state_.failed[e])
+      if (state_.failed[e] != 1)
         for (int i = 0; i < 3; ++i)
           sm[i] = d.Qm[3 * i] * ee[0] + d.Qm[3 * i + 1] * ee[1] + d.Qm[3 * i + 2] * ee[2];
       sxx = cc * sm[0] + ss * sm[1] - 2 * cs * sm[2];
       syy = ss * sm[0] + cc * sm[1] + 2 * cs * sm[2];
       sxy = cs * (sm[0] - sm[1]) + (cc - ss) * sm[2];
+      if (finite_ && state_.failed[e] == 2)
+      {
+        double w = 0;
+        cracked_stress(d, &state_.crack_g[4 * static_cast<std::size_t>(state_.crack_slot[e])],
+                       kinematics<true>(e, conn_.data(), geom_.data(), u.data()), sxx, syy, sxy, w);
+      }
     }
     // Cauchy stress sigma = F S F^T / J.
     const double F[2][2] = {{finite_ ? 1 + hxx : 1.0, finite_ ? hxy : 0.0},
@@ -599,6 +659,53 @@ void Tri3PlaneStress::strain_stress(std::span<const double> u, std::span<double>
     stress[3 * e + 1] = sig[1][1];
     stress[3 * e + 2] = sig[0][1];
   }
+}
+
+void Tri3PlaneStress::set_cracked(std::int32_t e, std::span<const double> u)
+{
+  if (!has_failure_ || state_.failed[e] != 1)
+    return;
+  state_.failed[e] = 2;
+  if (!finite_)
+    return; // elastic about the plastic strain it has
+  // U0 = sqrt(C) of F now (2x2: (C + sqrt(det C) I) / sqrt(tr C + 2 sqrt(det C))).
+  const Kinematics k = kinematics<true>(e, conn_.data(), geom_.data(), u.data());
+  const double f11 = 1 + k.hxx, f12 = k.hxy, f21 = k.hyx, f22 = 1 + k.hyy;
+  const double c11 = f11 * f11 + f21 * f21, c12 = f11 * f12 + f21 * f22,
+               c22 = f12 * f12 + f22 * f22;
+  const double sd = std::sqrt(c11 * c22 - c12 * c12), t = std::sqrt(c11 + c22 + 2 * sd);
+  const double u11 = (c11 + sd) / t, u12 = c12 / t, u22 = (c22 + sd) / t;
+  const double det = u11 * u22 - u12 * u12;
+  state_.crack_slot[e] = static_cast<std::int32_t>(state_.crack_g.size() / 4);
+  state_.crack_g.insert(state_.crack_g.end(), {u22 / det, -u12 / det, u11 / det, det});
+}
+
+double Tri3PlaneStress::min_jacobian(std::span<const double> u, std::int32_t* cell) const
+{
+  double jmin = std::numeric_limits<double>::infinity();
+  std::int32_t where = -1;
+  for (std::int32_t e = 0; e < size(); ++e)
+  {
+    const Kinematics k = kinematics<true>(e, conn_.data(), geom_.data(), u.data());
+    const double J = (1 + k.hxx) * (1 + k.hyy) - k.hxy * k.hyx;
+    if (J < jmin)
+      jmin = J, where = e;
+  }
+  if (cell)
+    *cell = where;
+  return jmin;
+}
+
+void Tri3PlaneStress::principal_stretches(std::int32_t e, std::span<const double> u, double& lmin,
+                                          double& lmax) const
+{
+  const Kinematics k = kinematics<true>(e, conn_.data(), geom_.data(), u.data());
+  const double f11 = 1 + k.hxx, f12 = k.hxy, f21 = k.hyx, f22 = 1 + k.hyy;
+  const double c11 = f11 * f11 + f21 * f21, c12 = f11 * f12 + f21 * f22,
+               c22 = f12 * f12 + f22 * f22;
+  const double m = 0.5 * (c11 + c22), r = std::hypot(0.5 * (c11 - c22), c12);
+  lmin = std::sqrt(std::max(m - r, 0.0)) * (f11 * f22 - f12 * f21 < 0 ? -1 : 1);
+  lmax = std::sqrt(m + r);
 }
 
 std::size_t Tri3PlaneStress::memory_bytes() const

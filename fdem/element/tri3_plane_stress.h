@@ -13,6 +13,7 @@
 #include "element/block_schedule.h"
 #include "material/elastic_material.h"
 #include "material/hoffman.h"
+#include "mesh/crack_former.h"
 
 #include <cstdint>
 #include <span>
@@ -38,6 +39,8 @@ struct SectionFailure
   /// across the fibres; fibre: along them), which makes the dissipated
   /// energy Gf times the crack area for a band of any element shape.
   bool projected_band = true;
+  /// How a failed element's crack is formed (mesh/crack_former.h).
+  mesh::CrackMethod crack = mesh::CrackMethod::split;
 };
 
 /// Section: stiffness in global axes, density, thickness, failure model.
@@ -53,11 +56,21 @@ struct Section
 /// Per-element state of the failure model (flat arrays, material axes).
 struct FailureState
 {
-  std::vector<double> eps_p;        ///< plastic strain, 3 per element (11, 22, 12 engineering)
-  std::vector<double> kappa;        ///< softening parameter
-  std::vector<double> kappa_u;      ///< its final value (0 until the element first yields)
-  std::vector<std::uint8_t> mode;   ///< material::FailureMode chosen at first yield
-  std::vector<std::uint8_t> failed; ///< 1: softening exhausted, no stress
+  std::vector<double> eps_p;      ///< plastic strain, 3 per element (11, 22, 12 engineering)
+  std::vector<double> kappa;      ///< softening parameter
+  std::vector<double> kappa_u;    ///< its final value (0 until the element first yields)
+  std::vector<std::uint8_t> mode; ///< material::FailureMode chosen at first yield
+  /// 0: intact or softening; 1: softening exhausted, no stress; 2: its
+  /// crack is formed and open, elastic again about its plastic strain.
+  std::vector<std::uint8_t> failed;
+  /// Cracked elements under finite kinematics (failed == 2) are elastic
+  /// about the configuration in which their crack opened: F_e = F U0^-1,
+  /// with U0 the stretch of F at that instant (so that the element is
+  /// stress-free then, and its stiffness is not raised by the stretch it
+  /// had). crack_slot[e] indexes crack_g (4 per slot: U0^-1 11, 12, 22 and
+  /// det U0), -1 for the others.
+  std::vector<std::int32_t> crack_slot;
+  std::vector<double> crack_g;
 };
 
 /// A section's failure model, precomputed for the kernel (material axes).
@@ -132,6 +145,19 @@ public:
   /// After a topology change: element e takes the failure state of element
   /// parent[e] of the set `old` (-1: a fresh state).
   void inherit_failure_state(const FailureState& old, std::span<const std::int32_t> parent);
+
+  /// A failed element whose crack has opened (mesh/crack_former.h) becomes
+  /// elastic again, stress-free at that instant: about its plastic strain
+  /// (small strain) or about its configuration at that instant (finite
+  /// strain, see FailureState::crack_slot). The crack now carries the opening.
+  void set_cracked(std::int32_t e, std::span<const double> u);
+
+  /// Smallest det F = det(I + du/dX) over the elements, and where (cell may
+  /// be null): an element is inverted when it is <= 0.
+  double min_jacobian(std::span<const double> u, std::int32_t* cell = nullptr) const;
+  /// Smallest and largest principal stretch of element e (finite F).
+  void principal_stretches(std::int32_t e, std::span<const double> u, double& lmin,
+                           double& lmax) const;
 
   /// Strain energy 1/2 sum V S:E (serial; for tests and output).
   double strain_energy(std::span<const double> u) const;

@@ -196,6 +196,11 @@ Model read_model(const std::filesystem::path& path)
     std::int32_t section, body;
   };
   std::vector<PartRef> part_refs;
+  struct CrackPart
+  {
+    std::string group, body, where;
+  };
+  std::vector<CrackPart> crack_parts; ///< parts that form cracks: need self-contact
   model.bodies.clear();
   auto body_index = [&](const std::string& name)
   {
@@ -252,6 +257,20 @@ Model read_model(const std::filesystem::path& path)
           f->fail("band_width", "must be 'across_crack' (the element's width across the crack) "
                                 "or 'sqrt_area' (sqrt(A), paper eq 20)");
         sf.projected_band = bw == "across_crack";
+        const std::string crack = f->string("crack", "split");
+        if (crack == "split")
+          sf.crack = mesh::CrackMethod::split;
+        else if (crack == "separate")
+          sf.crack = mesh::CrackMethod::separate;
+        else if (crack == "none")
+          sf.crack = mesh::CrackMethod::none;
+        else
+          f->fail("crack", "must be 'split' (through the failed element, paper Figure 4), "
+                           "'separate' (along an existing edge) or 'none'");
+        if (sf.crack != mesh::CrackMethod::none)
+          crack_parts.push_back(
+              {g.name, body,
+               io::location(file, f->has("crack") ? f->node("crack") : f->node("model"))});
         f->finish();
       }
       p.finish();
@@ -543,6 +562,22 @@ Model read_model(const std::filesystem::path& path)
         c.fail("bodies", "this pair of bodies already has a [[contact]] entry");
     c.finish();
     model.contacts.push_back(pair);
+  }
+  // Crack faces and fragments of a body touch each other: a body that forms
+  // cracks needs a contact law with itself.
+  for (const auto& cp : crack_parts)
+  {
+    const auto b = static_cast<std::int32_t>(
+        std::find(model.bodies.begin(), model.bodies.end(), cp.body) - model.bodies.begin());
+    const bool self =
+        std::any_of(model.contacts.begin(), model.contacts.end(),
+                    [&](const ContactPair& p) { return p.body_a == b && p.body_b == b; });
+    if (!self)
+      throw InputError(fmt::format(
+          "{}: part '{}': failure.crack forms cracks, so body '{}' needs a [[contact]] with "
+          "itself (bodies = [\"{}\", \"{}\"]) for its crack faces and fragments; add one or set "
+          "crack = \"none\"",
+          cp.where, cp.group, cp.body, cp.body, cp.body));
   }
 
   // Bonded interfaces between bodies

@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 #include "mesh/bodies.h"
+#include "mesh/crack_former.h"
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -9,7 +10,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <numeric>
+#include <unordered_map>
 
 namespace fdem::solver
 {
@@ -40,10 +43,18 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   a_.assign(nd, 0.0);
   f_.assign(nd, 0.0);
   load_prev_.assign(model.loads.size(), 0.0);
-  react_prev_.assign(model.constraints.size(), 0.0);
+  constraints_ = model.constraints;
+  react_prev_.assign(constraints_.size(), 0.0);
+  crack_edges_.assign(section_.size(), 0);
+  crack_group_.assign(section_.size(), -1);
+  for (const auto& sec : model.sections)
+    forms_cracks_ =
+        forms_cracks_ || (sec.failure.enabled && sec.failure.crack != mesh::CrackMethod::none);
   slots_.assign(4 * static_cast<std::size_t>(threads_), 0.0);
   dt_user_ = model.time.dt;
   rebuild_mesh_data();
+  fragments_ =
+      mesh::connected_components(cells_, static_cast<std::int32_t>(x_.size() / 2), fragment_);
   // Bonds are found once, on the undeformed mesh; topology changes keep them.
   if (!model.interfaces.empty())
   {
@@ -77,7 +88,7 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   choose_dt();
 
   // Prescribed velocities hold from the start: v_{-1/2} is the prescribed value.
-  for (const auto& c : model.constraints)
+  for (const auto& c : constraints_)
   {
     if (c.kind == model::ConstraintKind::fixed)
       v_[c.dof] = 0;
@@ -110,7 +121,7 @@ void ExplicitSolver::rebuild_mesh_data()
     mass_[2 * n] = mass_[2 * n + 1] = m[n];
     minv_[2 * n] = minv_[2 * n + 1] = 1.0 / m[n];
   }
-  for (const auto& c : model_.constraints)
+  for (const auto& c : constraints_)
     minv_[c.dof] = 0.0;
   // Contact: the boundary of the current mesh, the laws of the body pairs.
   if (!model_.contacts.empty())
@@ -128,7 +139,10 @@ void ExplicitSolver::rebuild_mesh_data()
     std::vector<double> seg_t(boundary.segment_cell.size());
     for (std::size_t s = 0; s < seg_t.size(); ++s)
       seg_t[s] = model_.sections[section_[boundary.segment_cell[s]]].thickness;
-    contact_.build(boundary, node_body_, seg_t, x_, nb, std::move(laws), std::move(pair_law));
+    // At the start the bodies that touch are found in contact; after a
+    // topology change the contacts go on from the current positions.
+    contact_.build(boundary, node_body_, seg_t, x_, nb, std::move(laws), std::move(pair_law),
+                   step_ > 0 ? std::span<const double>(u_) : std::span<const double>());
   }
   update_stable_step();
   ++mesh_version_;
@@ -223,9 +237,9 @@ void ExplicitSolver::step(double t_stop)
         work += 0.5 * dt_old * v_[l.dof] * (load_prev_[i] + F);
         load_prev_[i] = F;
       }
-      for (std::size_t i = 0; i < model.constraints.size(); ++i)
+      for (std::size_t i = 0; i < constraints_.size(); ++i)
       {
-        const auto& c = model.constraints[i];
+        const auto& c = constraints_[i];
         const double vo = v_[c.dof];
         double vn = 0;
         if (c.kind == model::ConstraintKind::velocity)
@@ -313,6 +327,8 @@ void ExplicitSolver::step(double t_stop)
   dt_prev_ = dt;
   t_ = tn + dt;
   ++step_;
+  if (forms_cracks_)
+    form_cracks();
 }
 
 void ExplicitSolver::split_cell_at_centroid(std::int32_t c)
@@ -338,6 +354,12 @@ void ExplicitSolver::split_cell_at_centroid(std::int32_t c)
     f_.push_back(0.0);
   }
   const std::int32_t s = section_[c];
+  const unsigned flags = crack_edges_[c];
+  crack_edges_[c] = static_cast<std::uint8_t>(flags & 1u);
+  crack_edges_.insert(crack_edges_.end(), {static_cast<std::uint8_t>((flags >> 1) & 1u),
+                                           static_cast<std::uint8_t>((flags >> 2) & 1u)});
+  crack_group_.insert(crack_group_.end(), {crack_group_[c], crack_group_[c]});
+  fragment_.insert(fragment_.end(), {fragment_[c], fragment_[c]});
   cells_[3 * c + 2] = nn; // (n0, n1, new)
   cells_.insert(cells_.end(), {n1, n2, nn, n2, n0, nn});
   section_.insert(section_.end(), {s, s});
@@ -359,6 +381,292 @@ void ExplicitSolver::split_cell_at_centroid(std::int32_t c)
       ke_after += 0.5 * mass_[2 * n + d] * v_[2 * n + d] * v_[2 * n + d];
   energy_.topology += ke_before - ke_after;
   energy_.dissipated += ke_before - ke_after;
+}
+
+double ExplicitSolver::nodal_kinetic_energy() const
+{
+  double k = 0;
+  for (std::size_t i = 0; i < v_.size(); ++i)
+    k += 0.5 * mass_[i] * v_[i] * v_[i];
+  return k;
+}
+
+void ExplicitSolver::form_cracks()
+{
+  const auto& st = elements_.failure_state();
+  if (st.failed.empty())
+    return;
+  std::vector<mesh::CrackRequest> split, separate;
+  const auto nc = static_cast<std::int32_t>(section_.size());
+  for (std::int32_t c = 0; c < nc; ++c)
+  {
+    if (st.failed[c] != 1)
+      continue;
+    const auto& f = model_.sections[section_[c]].failure;
+    if (!f.enabled || f.crack == mesh::CrackMethod::none)
+      continue;
+    if (model_.finite_strain)
+    {
+      // A failed element whose crack has not come (it waits for one to
+      // reach it, or sits at a tip) but that is deformed beyond use
+      // (stretch below 1/2 or above 2) is cut free before it can invert.
+      double lmin = 1, lmax = 1;
+      elements_.principal_stretches(c, u_, lmin, lmax);
+      if (lmin < detach_stretch_min || lmax > detach_stretch_max)
+      {
+        split.push_back({c, 1.0, 0.0, true});
+        continue;
+      }
+    }
+    if (crack_group_[c] >= 0)
+      continue;
+    // Matrix cracks run along the fibres. A fibre crack runs normal to the
+    // largest principal stress; the stress of a failed element is zero, so
+    // the principal direction of its plastic strain (the smeared opening,
+    // which grew along that stress) stands in for it.
+    double th = f.angle_deg * std::numbers::pi / 180;
+    if (st.mode[c] == static_cast<std::uint8_t>(material::FailureMode::fibre))
+    {
+      const double* ep = &st.eps_p[3 * static_cast<std::size_t>(c)];
+      th += 0.5 * std::atan2(ep[2], ep[0] - ep[1]) + 0.5 * std::numbers::pi;
+    }
+    (f.crack == mesh::CrackMethod::split ? split : separate)
+        .push_back({c, std::cos(th), std::sin(th)});
+  }
+  if (split.empty() && separate.empty())
+    return;
+  // Nothing new since the last attempt (same failed cells, all deferred,
+  // same mesh): a crack can only reach them after the mesh has changed.
+  {
+    std::vector<std::int32_t> cells;
+    for (const auto* list : {&split, &separate})
+      for (const auto& r : *list)
+        cells.push_back(r.cell);
+    std::sort(cells.begin(), cells.end());
+    if (deferred_version_ == mesh_version_ && cells == deferred_cells_)
+      return;
+  }
+  apply_cracks(split, separate);
+}
+
+void ExplicitSolver::form_cracks(std::span<const mesh::CrackRequest> requests,
+                                 mesh::CrackMethod method)
+{
+  if (method == mesh::CrackMethod::none || requests.empty())
+    return;
+  const std::vector<mesh::CrackRequest> list(requests.begin(), requests.end());
+  if (method == mesh::CrackMethod::split)
+    apply_cracks(list, {});
+  else
+    apply_cracks({}, list);
+}
+
+void ExplicitSolver::apply_cracks(const std::vector<mesh::CrackRequest>& split,
+                                  const std::vector<mesh::CrackRequest>& separate)
+{
+  const auto nc = static_cast<std::int32_t>(section_.size());
+  const double ke_before = nodal_kinetic_energy();
+  const auto old_state = elements_.failure_state();
+  const auto old_nodes = static_cast<std::int32_t>(x_.size() / 2);
+  mesh::TopologyChange change;
+  std::vector<std::int32_t> requested(static_cast<std::size_t>(nc), 0);
+  for (const auto* list : {&split, &separate})
+  {
+    if (list->empty())
+      continue;
+    mesh::CrackOptions opt;
+    opt.method = list == &split ? mesh::CrackMethod::split : mesh::CrackMethod::separate;
+    auto ch = mesh::form_cracks(x_, cells_, crack_edges_, *list, opt);
+    for (const auto& r : *list)
+      requested[r.cell] = r.detach ? 2 : 1;
+    for (const auto c : ch.deferred)
+      requested[c] = 0;
+    if (change.cell_parent.empty())
+      change = std::move(ch);
+    else
+    {
+      // Compose the second batch with the first: its old cells are the
+      // first's new ones, its new nodes come after the first's.
+      for (auto& p : ch.cell_parent)
+        p = change.cell_parent[p];
+      change.cell_parent = std::move(ch.cell_parent);
+      change.new_nodes.insert(change.new_nodes.end(), ch.new_nodes.begin(), ch.new_nodes.end());
+      change.cracked.insert(change.cracked.end(), ch.cracked.begin(), ch.cracked.end());
+      change.deferred.insert(change.deferred.end(), ch.deferred.begin(), ch.deferred.end());
+      change.splits += ch.splits, change.along_edges += ch.along_edges;
+      change.refused += ch.refused, change.separated_nodes += ch.separated_nodes;
+      change.detached += ch.detached;
+    }
+  }
+  change.num_old_nodes = old_nodes;
+  change.num_old_cells = nc;
+  if (change.cracked.empty() && change.refused == 0 && change.detached == 0)
+  {
+    // All deferred: the mesh is unchanged; wait for it to change.
+    deferred_cells_ = change.deferred;
+    std::sort(deferred_cells_.begin(), deferred_cells_.end());
+    deferred_version_ = mesh_version_;
+    return;
+  }
+  // Every cracked cell gets a crack group, and so does a refused one (so
+  // that it is not asked again every step; it stays failed, without
+  // stress). Deferred cells are asked again when the mesh has changed.
+  std::vector<std::int32_t> group_of_old(crack_group_.begin(), crack_group_.end());
+  for (std::int32_t c = 0; c < nc; ++c)
+    if (requested[c] && group_of_old[c] < 0)
+      group_of_old[c] = next_crack_group_++;
+  crack_stats_.batches += 1;
+  crack_stats_.cracks += static_cast<long>(change.cracked.size());
+  crack_stats_.splits += change.splits;
+  crack_stats_.along_edges += change.along_edges;
+  crack_stats_.refused += change.refused;
+  crack_stats_.separated_nodes += change.separated_nodes;
+  crack_stats_.detached += change.detached;
+
+  const std::size_t ncell = change.cell_parent.size();
+  crack_group_.resize(ncell);
+  for (std::size_t c = 0; c < ncell; ++c)
+    crack_group_[c] = group_of_old[change.cell_parent[c]];
+  apply_topology_change(change);
+  elements_.inherit_failure_state(old_state, change.cell_parent);
+
+  // When the crack segment of a failed element is open along its whole
+  // length (the edge and both its end nodes on the boundary: the crack goes
+  // on beyond it at both ends, or reaches the free boundary), the crack
+  // carries the opening there: all pieces of the element become elastic
+  // again about their plastic strain (stress-free at this instant). At a
+  // crack tip the element stays failed, as in the smeared crack band.
+  // An end node is separated when its cells no longer close around it: at
+  // a tip they still span 2 pi (reference configuration).
+  const auto nn = static_cast<std::int32_t>(x_.size() / 2);
+  const auto boundary_bits = mesh::boundary_edge_bits(cells_, nn);
+  const auto angle = mesh::node_angle_sums(x_, cells_);
+  auto separated = [&](std::int32_t n) { return angle[n] < 2 * std::numbers::pi * (1 - 1e-9); };
+  std::vector<std::uint8_t> open_group(static_cast<std::size_t>(next_crack_group_), 0);
+  for (std::size_t c = 0; c < ncell; ++c)
+    if (crack_group_[c] >= 0)
+      for (int k = 0; k < 3; ++k)
+        if ((crack_edges_[c] & boundary_bits[c]) >> k & 1u && separated(cells_[3 * c + k]) &&
+            separated(cells_[3 * c + (k + 1) % 3]))
+          open_group[crack_group_[c]] = 1;
+  // The wake: a failed element with no crack of its own that touches an
+  // open crack face (a separated node on a crack) is relieved by that
+  // crack; it becomes elastic again the same way (else it would stay a
+  // stress-free element hanging on a fragment, free to invert).
+  std::vector<std::uint8_t> open_face_node(static_cast<std::size_t>(nn), 0);
+  for (std::size_t c = 0; c < ncell; ++c)
+    for (int k = 0; k < 3; ++k)
+      if (crack_edges_[c] >> k & 1u)
+        for (const std::int32_t n : {cells_[3 * c + k], cells_[3 * c + (k + 1) % 3]})
+          open_face_node[n] = separated(n) ? 1 : 0;
+  const auto& fs = elements_.failure_state();
+  for (std::size_t c = 0; c < ncell && elements_.has_failure(); ++c)
+  {
+    if (fs.failed[c] != 1)
+      continue;
+    bool open = crack_group_[c] >= 0 && open_group[crack_group_[c]];
+    if (crack_group_[c] < 0)
+      for (int k = 0; k < 3 && !open; ++k)
+        open = open_face_node[cells_[3 * c + k]] != 0;
+    if (!open)
+      continue;
+    if (crack_group_[c] < 0)
+    {
+      crack_group_[c] = next_crack_group_++;
+      ++crack_stats_.wake;
+    }
+    elements_.set_cracked(static_cast<std::int32_t>(c), u_);
+    ++crack_stats_.opened;
+  }
+  // A detached cell is free: elastic again about its present shape.
+  for (std::size_t c = 0; c < ncell && elements_.has_failure(); ++c)
+    if (requested[change.cell_parent[c]] == 2 && fs.failed[c] == 1)
+    {
+      elements_.set_cracked(static_cast<std::int32_t>(c), u_);
+      ++crack_stats_.opened;
+    }
+  const double ke_after = nodal_kinetic_energy();
+  energy_.topology += ke_before - ke_after;
+  energy_.dissipated += ke_before - ke_after;
+
+  // No element may come out inverted.
+  std::int32_t bad = -1;
+  const double J = elements_.min_jacobian(u_, &bad);
+  if (!(J > 0) && topology_failure_.empty())
+  {
+    const std::int32_t* n = &cells_[3 * static_cast<std::size_t>(bad)];
+    topology_failure_ = fmt::format(
+        "element {} (centroid ({:.6g}, {:.6g})) is inverted (det F = {:.3g}) after cracks were "
+        "formed at t = {:.6g} s",
+        bad, (x_[2 * n[0]] + x_[2 * n[1]] + x_[2 * n[2]]) / 3,
+        (x_[2 * n[0] + 1] + x_[2 * n[1] + 1] + x_[2 * n[2] + 1]) / 3, J, t_);
+  }
+}
+
+void ExplicitSolver::apply_topology_change(const mesh::TopologyChange& change)
+{
+  const std::int32_t old_nodes = change.num_old_nodes;
+  // Constraints by dof, to give them to the new nodes.
+  std::unordered_map<std::int32_t, std::int32_t> constraint_of;
+  for (std::size_t i = 0; i < constraints_.size(); ++i)
+    constraint_of.try_emplace(constraints_[i].dof, static_cast<std::int32_t>(i));
+  for (std::size_t k = 0; k < change.new_nodes.size(); ++k)
+  {
+    const auto& r = change.new_nodes[k];
+    const auto n = static_cast<std::int32_t>(old_nodes + k);
+    const double t = r.t;
+    for (int d = 0; d < 2; ++d)
+    {
+      const std::size_t ia = 2 * static_cast<std::size_t>(r.a) + d,
+                        ib = 2 * static_cast<std::size_t>(r.b) + d;
+      u_.push_back((1 - t) * u_[ia] + t * u_[ib]);
+      v_.push_back((1 - t) * v_[ia] + t * v_[ib]);
+      a_.push_back((1 - t) * a_[ia] + t * a_[ib]);
+      f_.push_back(0.0);
+      // A copy keeps its node's constraint; a node inserted in an edge gets
+      // one when both ends have the same kind (value interpolated).
+      const auto ca = constraint_of.find(static_cast<std::int32_t>(ia));
+      const auto cb = constraint_of.find(static_cast<std::int32_t>(ib));
+      if (ca == constraint_of.end() || cb == constraint_of.end())
+        continue;
+      const auto& A = constraints_[ca->second];
+      const auto& B = constraints_[cb->second];
+      if (A.kind != B.kind || A.function != B.function)
+        continue;
+      model::DofConstraint c = A;
+      c.dof = 2 * n + d;
+      c.value = (1 - t) * A.value + t * B.value;
+      if (A.reaction_group != B.reaction_group)
+        c.reaction_group = -1;
+      constraint_of.try_emplace(c.dof, static_cast<std::int32_t>(constraints_.size()));
+      constraints_.push_back(std::move(c));
+      react_prev_.push_back(0.0);
+    }
+    node_body_.push_back(node_body_[r.a]);
+  }
+  const std::size_t ncell = change.cell_parent.size();
+  std::vector<std::int32_t> sec(ncell), body(ncell);
+  for (std::size_t c = 0; c < ncell; ++c)
+    sec[c] = section_[change.cell_parent[c]], body[c] = body_[change.cell_parent[c]];
+  section_ = std::move(sec);
+  body_ = std::move(body);
+  rebuild_mesh_data();
+  if (!bonds_.empty())
+  {
+    const auto boundary = mesh::extract_boundary(cells_, static_cast<std::int32_t>(x_.size() / 2));
+    bonds_.remap(boundary, x_, old_nodes, change.new_nodes);
+    contact_.set_excluded_nodes(bonds_.bonded_nodes());
+    bond_omega2_ = bonds_.max_omega_squared(node_masses());
+    update_stable_step();
+  }
+  // Prescribed velocities of the new constrained dofs hold at once.
+  for (std::size_t i = 0; i < constraints_.size(); ++i)
+    if (constraints_[i].dof >= 2 * old_nodes &&
+        constraints_[i].kind == model::ConstraintKind::fixed)
+      v_[constraints_[i].dof] = 0;
+  fragments_ =
+      mesh::connected_components(cells_, static_cast<std::int32_t>(x_.size() / 2), fragment_);
+  choose_dt();
 }
 
 std::array<double, 2> ExplicitSolver::momentum() const

@@ -80,7 +80,10 @@ public:
   const contact::BondedInterfaces2D& bonds() const { return bonds_; }
   /// Empty, or why a material return mapping failed (element, stress):
   /// the run cannot go on.
-  const std::string& material_failure() const { return elements_.failure_message(); }
+  const std::string& material_failure() const
+  {
+    return topology_failure_.empty() ? elements_.failure_message() : topology_failure_;
+  }
   /// Body of every node.
   std::span<const std::int32_t> node_body() const { return node_body_; }
   std::span<const double> coordinates() const { return x_; }
@@ -96,6 +99,43 @@ public:
   /// dissipated, so the energy audit stays closed.
   void split_cell_at_centroid(std::int32_t c);
 
+  /// Cracks formed from failed elements (mesh/crack_former.h) so far.
+  struct CrackStats
+  {
+    long batches = 0;         ///< steps in which cracks were formed
+    long cracks = 0;          ///< failed elements whose crack was formed
+    long splits = 0;          ///< of them, through the element (new nodes)
+    long along_edges = 0;     ///< of them, along an existing edge
+    long refused = 0;         ///< failed elements with no crack of acceptable quality
+    long separated_nodes = 0; ///< node copies made by separation
+    long opened = 0;          ///< failed elements made elastic again by an open crack
+    long wake = 0;            ///< of them, without a crack of their own (beside a crack face)
+    long detached = 0;        ///< failed elements deformed beyond use, cut free
+  };
+  const CrackStats& crack_stats() const { return crack_stats_; }
+  /// True when some section forms cracks (failure model with crack != none).
+  bool forms_cracks() const { return forms_cracks_; }
+  /// Connected components of the mesh (cells sharing a node are joined):
+  /// the number of fragments and the fragment of every cell.
+  std::int32_t fragments() const { return fragments_; }
+  std::span<const std::int32_t> fragment_of_cell() const { return fragment_; }
+  /// Current connectivity (3 per cell) and the section and body of every cell.
+  std::span<const std::int32_t> cells() const { return cells_; }
+  std::span<const std::int32_t> cell_section() const { return section_; }
+  std::span<const std::int32_t> cell_body() const { return body_; }
+  /// Per cell: bit k set when its edge from local node k to k+1 is a crack face.
+  std::span<const std::uint8_t> crack_edges() const { return crack_edges_; }
+  /// The constraints in force: the model's, then those the topology changes
+  /// gave to new nodes (copies of constrained nodes). reactions() follows
+  /// this order.
+  const std::vector<model::DofConstraint>& constraints() const { return constraints_; }
+
+  /// Form cracks through the given cells now (the same topology change as
+  /// for failed elements: mesh::form_cracks, then the state carried over).
+  /// For tests, benchmarks and prescribed initial cracks.
+  void form_cracks(std::span<const mesh::CrackRequest> requests,
+                   mesh::CrackMethod method = mesh::CrackMethod::split);
+
   /// Total linear momentum sum m v_{n-1/2}.
   std::array<double, 2> momentum() const;
   double total_mass() const;
@@ -104,6 +144,15 @@ public:
 
 private:
   void rebuild_mesh_data();
+  /// Form the cracks of the elements that failed in the last step.
+  void form_cracks();
+  void apply_cracks(const std::vector<mesh::CrackRequest>& split,
+                    const std::vector<mesh::CrackRequest>& separate);
+  /// Carry the state over a change made by mesh::form_cracks (x_, cells_
+  /// already changed): new nodes, per-cell arrays, constraints, masses,
+  /// contact and bonds, the failure state, opened cracks, fragments.
+  void apply_topology_change(const mesh::TopologyChange& change);
+  double nodal_kinetic_energy() const;
   /// The element bound combined with the contact and bond springs.
   void update_stable_step();
   std::vector<double> node_masses() const;
@@ -122,6 +171,23 @@ private:
   element::Tri3PlaneStress elements_;
   element::StableStep stable_;
   int mesh_version_ = 0;
+  std::vector<model::DofConstraint> constraints_;
+  // Cracks: flagged edges (bits per cell), the crack of every cracked cell
+  // (pieces of one failed element share it; -1: none), fragments.
+  bool forms_cracks_ = false;
+  std::vector<std::uint8_t> crack_edges_;
+  std::vector<std::int32_t> crack_group_;
+  std::int32_t next_crack_group_ = 0;
+  std::vector<std::int32_t> fragment_;
+  std::int32_t fragments_ = 1;
+  CrackStats crack_stats_;
+  std::string topology_failure_;
+  /// Principal stretches outside [min, max] cut a failed element free.
+  static constexpr double detach_stretch_min = 0.5, detach_stretch_max = 2.0;
+  /// Failed cells whose cracks were all deferred at mesh version
+  /// deferred_version_ (not asked again until the mesh changes).
+  std::vector<std::int32_t> deferred_cells_;
+  int deferred_version_ = -1;
 
   // State (flat, per dof)
   std::vector<double> u_, v_, a_, f_;

@@ -234,6 +234,9 @@ fdem_cli_test(failure_unknown_model 2
 fdem_cli_test(failure_nonconvex 2
               "failure_nonconvex[.]toml:[0-9]+:[0-9]+: parts.0.[.]failure: material 'weird': the Hoffman surface is not convex and closed: its quadratic part has the eigenvalue -0[.]0388"
               ARGS check ${D}/failure_nonconvex.toml)
+fdem_cli_test(failure_no_self_contact 2
+              "failure_no_self_contact[.]toml:[0-9]+:[0-9]+: part .plate.: failure[.]crack forms cracks, so body .continuum. needs a [[][[]contact[]][]] with itself"
+              ARGS check ${D}/failure_no_self_contact.toml)
 fdem_cli_test(failure_snap_back 2
               "rect[.]geo: part .plate.: element [0-9]+ [(]centroid [(].*[)][)] has the band width [(]width across the crack[)] = [0-9.]+ mm, above the largest 0[.]0691[0-9]* mm for which the matrix softening [(]fracture energy 0[.]1 N/mm[)] does not snap back"
               ARGS check ${D}/failure_snap_back.toml)

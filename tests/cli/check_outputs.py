@@ -225,11 +225,32 @@ def check(out_dir, status, probes=None):
     hhead, hrows = read_csv(c, os.path.join(out_dir, "history.csv"))
     if hhead:
         c.expect(hhead[:2] == ["step", "time"], "history.csv: header does not start with step,time")
-        reactions = [h for h in hhead if h.startswith("R.")]
-        probe_cols = hhead[2:len(hhead) - len(reactions)]
-        c.expect(hhead[len(hhead) - len(reactions):] == reactions,
-                 "history.csv: reaction columns are not last")
+        # step, time, 6 columns per probe, R.<group>.x/y, then (for a
+        # model that forms cracks) fragments, cracks.
+        tail = ["fragments", "cracks"] if hhead[-2:] == ["fragments", "cracks"] else []
+        body = hhead[:len(hhead) - len(tail)]
+        reactions = [h for h in body if h.startswith("R.")]
+        probe_cols = body[2:len(body) - len(reactions)]
+        c.expect(body[len(body) - len(reactions):] == reactions,
+                 "history.csv: reaction columns are not after the probes")
         c.expect(len(probe_cols) % 6 == 0, "history.csv: not 6 columns per probe")
+        if tail and hrows:
+            # The fragment count never falls (bodies do not merge) and
+            # agrees with run.json at the end.
+            k = hhead.index("fragments")
+            counts = [int(float(r[k])) for r in hrows]
+            c.expect(all(b >= a for a, b in zip(counts, counts[1:])),
+                     "history.csv: the fragment count falls")
+            run_json = os.path.join(out_dir, "run.json")
+            if os.path.exists(run_json):
+                with open(run_json) as f:
+                    frac = json.load(f).get("fracture", {})
+                c.expect(frac.get("fragments") == counts[-1],
+                         f"run.json: fracture.fragments = {frac.get('fragments')} is not the last "
+                         f"history.csv count {counts[-1]}")
+                c.expect(frac.get("min_jacobian", 0) > 0,
+                         f"run.json: fracture.min_jacobian = {frac.get('min_jacobian')}: an element "
+                         "is inverted")
         c.expect(len(reactions) % 2 == 0 and all(
             a.endswith(".x") and b.endswith(".y") and a[:-2] == b[:-2]
             for a, b in zip(reactions[::2], reactions[1::2])),

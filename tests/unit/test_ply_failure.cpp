@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "crack_dump.h"
 #include "model_builder.h"
 
 using namespace fdem;
@@ -221,6 +222,12 @@ TEST(PlyFailure, PulledStripDissipatesInTheAudit)
     std::printf("t %.3e s: %ld failed elements, plastic %.4e N mm (Gf x width x t = %.4e), energy "
                 "error %.2e\n",
                 s.station_time(), failed, s.energies().plastic, 2.0 * 1.0, s.energies().error());
+    test::dump_cracks(s, projected ? "strip_projected" : "strip_sqrt");
+    std::printf(
+        "cracks %ld splits %ld along %ld refused %ld opened %ld sep %ld fragments %d cells %zu\n",
+        s.crack_stats().cracks, s.crack_stats().splits, s.crack_stats().along_edges,
+        s.crack_stats().refused, s.crack_stats().opened, s.crack_stats().separated_nodes,
+        s.fragments(), s.cells().size() / 3);
     EXPECT_GT(failed, 0);
     EXPECT_NEAR(s.energies().plastic / (2.0 * 1.0) / (projected ? 1.0 : std::sqrt(2.0)), 1.0, 0.08);
     EXPECT_LT(s.energies().error(), 1e-2);

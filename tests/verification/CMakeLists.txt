@@ -24,3 +24,5 @@ if(FDEM_SYSTEM_PYTHON)
     LABELS verification FIXTURES_REQUIRED delamination_curves)
 endif()
 fdem_add_gtest(test_verification_crack_band SOURCES test_crack_band.cpp LABELS verification)
+fdem_add_gtest(test_verification_fragmentation SOURCES test_fragmentation.cpp LABELS verification
+  PROPERTIES ENVIRONMENT FDEM_VERIFICATION_OUT=${FDEM_VERIFICATION_OUT})

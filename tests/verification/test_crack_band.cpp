@@ -7,8 +7,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <string>
 #include <vector>
 
+#include "crack_dump.h"
 #include "model_builder.h"
 
 using namespace fdem;
@@ -88,6 +90,10 @@ Result pull(double h)
     r.u.push_back(s.displacement_at_station(2 * probe));
     r.load.push_back(P);
   }
+  test::dump_cracks(s, "crack_band_" + std::to_string(nx));
+  std::printf("cracks %ld (split %ld, along edges %ld, refused %ld), opened %ld, %d fragments\n",
+              s.crack_stats().cracks, s.crack_stats().splits, s.crack_stats().along_edges,
+              s.crack_stats().refused, s.crack_stats().opened, s.fragments());
   r.plastic = s.energies().plastic;
   r.energy_error = s.energies().error();
   r.steps = s.step_count();
