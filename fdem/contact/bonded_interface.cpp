@@ -330,6 +330,22 @@ void BondedInterfaces2D::remap(const mesh::Boundary& boundary, std::span<const d
   }
 }
 
+void BondedInterfaces2D::renumber_nodes(std::span<const std::int32_t> new_node)
+{
+  for (auto* v : {&node_, &seg_a_, &seg_b_})
+    for (auto& n : *v)
+      n = new_node[n];
+  std::vector<std::uint8_t> bonded(bonded_.size());
+  std::vector<std::int32_t> count(bond_count_.size());
+  for (std::size_t n = 0; n < bonded_.size(); ++n)
+  {
+    bonded[new_node[n]] = bonded_[n];
+    count[new_node[n]] = bond_count_[n];
+  }
+  bonded_.swap(bonded);
+  bond_count_.swap(count);
+}
+
 std::size_t BondedInterfaces2D::memory_bytes() const
 {
   auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };

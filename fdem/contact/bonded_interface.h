@@ -65,6 +65,9 @@ public:
   void remap(const mesh::Boundary& boundary, std::span<const double> x0, std::int32_t num_old_nodes,
              std::span<const mesh::NodeRecipe> new_nodes);
 
+  /// The mesh nodes were renumbered (new_node[old]).
+  void renumber_nodes(std::span<const std::int32_t> new_node);
+
   /// Largest squared frequency a bond spring adds to a node (2 K A / m).
   double max_omega_squared(std::span<const double> node_mass) const;
 

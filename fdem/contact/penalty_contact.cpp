@@ -145,6 +145,14 @@ void PenaltyContact2D::build(const mesh::Boundary& boundary,
   built_ = false;
 }
 
+void PenaltyContact2D::renumber_nodes(std::span<const std::int32_t> new_node)
+{
+  for (auto& n : node_)
+    n = new_node[n];
+  for (auto& n : seg_)
+    n = new_node[n];
+}
+
 namespace
 {
 /// Spread the low 32 bits of v over the even bits of the result.

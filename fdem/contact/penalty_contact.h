@@ -47,6 +47,9 @@ public:
              std::span<const double> u = {});
 
   bool empty() const { return seg_.empty(); }
+  /// The mesh nodes were renumbered (new_node[old]): keep the contacts in
+  /// force for the next build().
+  void renumber_nodes(std::span<const std::int32_t> new_node);
 
   /// f -= contact forces at u (f holds f_int - f_ext). Returns the stored
   /// penalty energy; adds the friction dissipation of this step to

@@ -250,7 +250,7 @@ RunSummary run(const model::Model& model, const RunOptions& options)
     const auto a = solver.acceleration();
     for (const auto& p : model.probes)
     {
-      const std::size_t i = 2 * static_cast<std::size_t>(p.node);
+      const std::size_t i = 2 * static_cast<std::size_t>(solver.current_node(p.node));
       row += fmt::format(",{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g}",
                          solver.displacement_at_station(i), solver.displacement_at_station(i + 1),
                          solver.velocity_at_station(i), solver.velocity_at_station(i + 1), a[i],

@@ -43,15 +43,20 @@ std::uint64_t spread3(std::uint64_t v)
 }
 } // namespace
 
-void reorder_for_locality(Mesh& mesh)
+LocalityOrder locality_order(std::span<const double> xs, int gd,
+                             std::span<const std::int32_t> cells_in, int npc)
 {
-  const int npc = nodes_per_cell(mesh.cell_type);
-  const int gd = mesh.gdim;
-  const std::int32_t nc = mesh.num_cells();
-  const std::int32_t nn = mesh.num_nodes();
+  LocalityOrder r;
+  const auto nc = static_cast<std::int32_t>(cells_in.size() / npc);
+  const auto nn = static_cast<std::int32_t>(xs.size() / gd);
+  r.order.resize(nc);
+  r.new_cell.resize(nc);
+  r.new_node.assign(nn, -1);
   if (nc == 0)
-    return;
-
+  {
+    std::iota(r.new_node.begin(), r.new_node.end(), 0);
+    return r;
+  }
   // Bounding box and centroids.
   std::array<double, 3> lo{}, hi{};
   lo.fill(std::numeric_limits<double>::max());
@@ -59,8 +64,8 @@ void reorder_for_locality(Mesh& mesh)
   for (std::int32_t i = 0; i < nn; ++i)
     for (int d = 0; d < gd; ++d)
     {
-      lo[d] = std::min(lo[d], mesh.x[i * gd + d]);
-      hi[d] = std::max(hi[d], mesh.x[i * gd + d]);
+      lo[d] = std::min(lo[d], xs[i * gd + d]);
+      hi[d] = std::max(hi[d], xs[i * gd + d]);
     }
   const int bits = gd == 2 ? 31 : 21;
   const double scale = std::ldexp(1.0, bits) - 1.0;
@@ -72,36 +77,47 @@ void reorder_for_locality(Mesh& mesh)
     {
       double s = 0;
       for (int k = 0; k < npc; ++k)
-        s += mesh.x[mesh.cells[c * npc + k] * gd + d];
+        s += xs[cells_in[c * npc + k] * gd + d];
       s /= npc;
       const double ext = hi[d] - lo[d];
-      const double r = ext > 0 ? (s - lo[d]) / ext : 0.0;
-      q[d] = static_cast<std::uint64_t>(r * scale);
+      const double rr = ext > 0 ? (s - lo[d]) / ext : 0.0;
+      q[d] = static_cast<std::uint64_t>(rr * scale);
     }
     key[c] = gd == 2 ? (spread2(q[0]) | (spread2(q[1]) << 1))
                      : (spread3(q[0]) | (spread3(q[1]) << 1) | (spread3(q[2]) << 2));
   }
-  std::vector<std::int32_t> order(nc);
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(),
+  std::iota(r.order.begin(), r.order.end(), 0);
+  std::stable_sort(r.order.begin(), r.order.end(),
                    [&](std::int32_t a, std::int32_t b) { return key[a] < key[b]; });
-  std::vector<std::int32_t> new_cell(nc);
   for (std::int32_t i = 0; i < nc; ++i)
-    new_cell[order[i]] = i;
-
+    r.new_cell[r.order[i]] = i;
   // Nodes in order of first use; unused nodes keep their relative order at the end.
-  std::vector<std::int32_t> new_node(nn, -1);
   std::int32_t next = 0;
   for (std::int32_t i = 0; i < nc; ++i)
     for (int k = 0; k < npc; ++k)
     {
-      const std::int32_t n = mesh.cells[order[i] * npc + k];
-      if (new_node[n] < 0)
-        new_node[n] = next++;
+      const std::int32_t n = cells_in[r.order[i] * npc + k];
+      if (r.new_node[n] < 0)
+        r.new_node[n] = next++;
     }
   for (std::int32_t n = 0; n < nn; ++n)
-    if (new_node[n] < 0)
-      new_node[n] = next++;
+    if (r.new_node[n] < 0)
+      r.new_node[n] = next++;
+  return r;
+}
+
+void reorder_for_locality(Mesh& mesh)
+{
+  const int npc = nodes_per_cell(mesh.cell_type);
+  const int gd = mesh.gdim;
+  const std::int32_t nc = mesh.num_cells();
+  const std::int32_t nn = mesh.num_nodes();
+  if (nc == 0)
+    return;
+  const auto lo = locality_order(mesh.x, gd, mesh.cells, npc);
+  const auto& order = lo.order;
+  const auto& new_cell = lo.new_cell;
+  const auto& new_node = lo.new_node;
 
   std::vector<double> x(mesh.x.size());
   for (std::int32_t n = 0; n < nn; ++n)

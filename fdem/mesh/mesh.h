@@ -68,6 +68,15 @@ struct Mesh
 /// Groups are renumbered consistently.
 void reorder_for_locality(Mesh& mesh);
 
+/// The permutation reorder_for_locality applies: order[i] is the old cell
+/// that becomes cell i; new_cell and new_node map old indices to new ones.
+struct LocalityOrder
+{
+  std::vector<std::int32_t> order, new_cell, new_node;
+};
+LocalityOrder locality_order(std::span<const double> x, int gdim,
+                             std::span<const std::int32_t> cells, int nodes_per_cell);
+
 /// A rectangle [0,lx]x[0,ly] of nx*ny squares, each split into two
 /// triangles (alternating diagonals). Groups: "domain" (cells), "left",
 /// "right", "bottom", "top" (edges). Used by benchmarks and unit tests that

@@ -42,7 +42,10 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   v_.resize(nd, 0.0);
   a_.assign(nd, 0.0);
   f_.assign(nd, 0.0);
-  load_prev_.assign(model.loads.size(), 0.0);
+  loads_ = model.loads;
+  load_prev_.assign(loads_.size(), 0.0);
+  node_of_model_.resize(x_.size() / 2);
+  std::iota(node_of_model_.begin(), node_of_model_.end(), 0);
   constraints_ = model.constraints;
   react_prev_.assign(constraints_.size(), 0.0);
   crack_edges_.assign(section_.size(), 0);
@@ -53,6 +56,7 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   slots_.assign(4 * static_cast<std::size_t>(threads_), 0.0);
   dt_user_ = model.time.dt;
   rebuild_mesh_data();
+  cells_at_renumber_ = static_cast<std::int32_t>(section_.size());
   fragments_ =
       mesh::connected_components(cells_, static_cast<std::int32_t>(x_.size() / 2), fragment_);
   // Bonds are found once, on the undeformed mesh; topology changes keep them.
@@ -229,9 +233,9 @@ void ExplicitSolver::step(double t_stop)
       if (!bonds_.empty())
         stored += bonds_.add_forces(x_, u_, f_, fracture);
       energy_.contact = stored;
-      for (std::size_t i = 0; i < model.loads.size(); ++i)
+      for (std::size_t i = 0; i < loads_.size(); ++i)
       {
-        const auto& l = model.loads[i];
+        const auto& l = loads_[i];
         const double F = l.value * model.functions[l.function](tn);
         f_[l.dof] -= F;
         work += 0.5 * dt_old * v_[l.dof] * (load_prev_[i] + F);
@@ -589,6 +593,11 @@ void ExplicitSolver::apply_cracks(const std::vector<mesh::CrackRequest>& split,
   energy_.topology += ke_before - ke_after;
   energy_.dissipated += ke_before - ke_after;
 
+  // Appended nodes and cells spoil the locality of the element loop:
+  // renumber once they make up 2% of the mesh (a pure permutation).
+  if (static_cast<double>(cells_.size() / 3 - cells_at_renumber_) >
+      0.02 * static_cast<double>(cells_.size() / 3))
+    renumber_for_locality();
   // No element may come out inverted.
   std::int32_t bad = -1;
   const double J = elements_.min_jacobian(u_, &bad);
@@ -606,6 +615,15 @@ void ExplicitSolver::apply_cracks(const std::vector<mesh::CrackRequest>& split,
 void ExplicitSolver::apply_topology_change(const mesh::TopologyChange& change)
 {
   const std::int32_t old_nodes = change.num_old_nodes;
+  // Arrays grow by exactly what the change adds (no doubling of capacity:
+  // a change costs O(N) anyway).
+  for (auto* v : {&x_, &u_, &v_, &a_, &f_})
+    v->reserve(2 * (static_cast<std::size_t>(old_nodes) + change.new_nodes.size()));
+  x_.shrink_to_fit();
+  cells_.shrink_to_fit();
+  crack_edges_.shrink_to_fit();
+  crack_group_.shrink_to_fit();
+  node_body_.reserve(static_cast<std::size_t>(old_nodes) + change.new_nodes.size());
   // Constraints by dof, to give them to the new nodes.
   std::unordered_map<std::int32_t, std::int32_t> constraint_of;
   for (std::size_t i = 0; i < constraints_.size(); ++i)
@@ -666,6 +684,67 @@ void ExplicitSolver::apply_topology_change(const mesh::TopologyChange& change)
       v_[constraints_[i].dof] = 0;
   fragments_ =
       mesh::connected_components(cells_, static_cast<std::int32_t>(x_.size() / 2), fragment_);
+  choose_dt();
+}
+
+void ExplicitSolver::renumber_for_locality()
+{
+  const auto lo = mesh::locality_order(x_, 2, cells_, 3);
+  const auto& order = lo.order;
+  const auto& nn_of = lo.new_node;
+  const std::size_t nn = x_.size() / 2, nc = section_.size();
+  auto per_dof = [&](std::vector<double>& v)
+  {
+    std::vector<double> w(v.size());
+    for (std::size_t n = 0; n < nn; ++n)
+      for (int d = 0; d < 2; ++d)
+        w[2 * static_cast<std::size_t>(nn_of[n]) + d] = v[2 * n + d];
+    v.swap(w);
+  };
+  per_dof(x_), per_dof(u_), per_dof(v_), per_dof(a_);
+  std::fill(f_.begin(), f_.end(), 0.0);
+  {
+    std::vector<std::int32_t> nb(nn);
+    for (std::size_t n = 0; n < nn; ++n)
+      nb[nn_of[n]] = node_body_[n];
+    node_body_.swap(nb);
+  }
+  auto per_cell = [&](auto& v)
+  {
+    auto w = v;
+    for (std::size_t i = 0; i < nc; ++i)
+      w[i] = v[order[i]];
+    v.swap(w);
+  };
+  per_cell(section_), per_cell(body_), per_cell(crack_edges_), per_cell(crack_group_);
+  {
+    std::vector<std::int32_t> cells(cells_.size());
+    for (std::size_t i = 0; i < nc; ++i)
+      for (int k = 0; k < 3; ++k)
+        cells[3 * i + k] = nn_of[cells_[3 * static_cast<std::size_t>(order[i]) + k]];
+    cells_.swap(cells);
+  }
+  auto dof = [&](std::int32_t d) { return 2 * nn_of[d / 2] + d % 2; };
+  for (auto& c : constraints_)
+    c.dof = dof(c.dof);
+  for (auto& l : loads_)
+    l.dof = dof(l.dof);
+  for (auto& n : node_of_model_)
+    n = nn_of[n];
+  contact_.renumber_nodes(nn_of);
+  bonds_.renumber_nodes(nn_of);
+  const auto old_state = elements_.failure_state();
+  rebuild_mesh_data();
+  elements_.inherit_failure_state(old_state, order);
+  if (!bonds_.empty())
+  {
+    contact_.set_excluded_nodes(bonds_.bonded_nodes());
+    update_stable_step();
+  }
+  fragments_ =
+      mesh::connected_components(cells_, static_cast<std::int32_t>(x_.size() / 2), fragment_);
+  deferred_version_ = -1;
+  cells_at_renumber_ = static_cast<std::int32_t>(nc);
   choose_dt();
 }
 

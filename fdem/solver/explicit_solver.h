@@ -136,6 +136,18 @@ public:
   void form_cracks(std::span<const mesh::CrackRequest> requests,
                    mesh::CrackMethod method = mesh::CrackMethod::split);
 
+  /// Renumber cells and nodes for locality (mesh::locality_order) and
+  /// permute every per-node and per-cell array, constraint and load: a
+  /// pure permutation. Done after cracks once the appended cells make up 2%
+  /// of the mesh.
+  void renumber_for_locality();
+
+  /// The current index of a node of the model's mesh: cracks renumber the
+  /// nodes for locality (a separated node's original keeps the model node).
+  std::int32_t current_node(std::int32_t model_node) const { return node_of_model_[model_node]; }
+  /// The point loads in force (the model's, on the current node numbers).
+  const std::vector<model::DofLoad>& loads() const { return loads_; }
+
   /// Total linear momentum sum m v_{n-1/2}.
   std::array<double, 2> momentum() const;
   double total_mass() const;
@@ -153,6 +165,7 @@ private:
   /// contact and bonds, the failure state, opened cracks, fragments.
   void apply_topology_change(const mesh::TopologyChange& change);
   double nodal_kinetic_energy() const;
+
   /// The element bound combined with the contact and bond springs.
   void update_stable_step();
   std::vector<double> node_masses() const;
@@ -172,6 +185,9 @@ private:
   element::StableStep stable_;
   int mesh_version_ = 0;
   std::vector<model::DofConstraint> constraints_;
+  std::vector<model::DofLoad> loads_;
+  std::vector<std::int32_t> node_of_model_; ///< model node -> current node
+  std::int32_t cells_at_renumber_ = 0;
   // Cracks: flagged edges (bits per cell), the crack of every cracked cell
   // (pieces of one failed element share it; -1: none), fragments.
   bool forms_cracks_ = false;

@@ -364,3 +364,64 @@ TEST(PlyFailure, ManySplitsConserveMassAndMomentum)
   EXPECT_NEAR(p1[1], p0[1], 1e-12 * pscale);
   EXPECT_LT(s.energies().error(), 1e-2);
 }
+
+// Renumbering for locality after cracks is a pure permutation: two solvers
+// that form the same cracks, one of them renumbered, run on with the same
+// energies, momentum, fragments and (through current_node) the same motion
+// of a model node, to round-off (the sums run in another order).
+TEST(PlyFailure, RenumberingAfterCracksIsAPermutation)
+{
+  auto mesh = mesh::make_rectangle(4, 2, 16, 8);
+  auto m = test::model_on(std::move(mesh), test::t300());
+  m.sections[0] = ply_section(0, true, 2.0);
+  m.contacts.push_back({0, 0, contact::ContactLaw{1e5, 1e5, 0.3}});
+  m.finite_strain = true;
+  for (std::int32_t n = 0; n < m.mesh.num_nodes(); ++n)
+  {
+    m.initial_velocity[2 * n] = 3000.0 * (m.mesh.x[2 * n] - 2.0);
+    m.initial_velocity[2 * n + 1] = 500.0 * m.mesh.x[2 * n + 1];
+  }
+  const std::int32_t probe = m.mesh.find_group("right")->nodes.front();
+  solver::ExplicitSolver a(m), b(m);
+  for (auto* s : {&a, &b})
+  {
+    for (int i = 0; i < 20; ++i)
+      s->step();
+    // A short vertical crack from the bottom edge at x = 2.1 (its new
+    // cells stay below the 2% at which the solver renumbers by itself).
+    std::vector<mesh::CrackRequest> req;
+    const auto x = s->coordinates();
+    const auto cells = s->cells();
+    for (std::size_t c = 0; c < cells.size() / 3; ++c)
+    {
+      double lo = 1e300, hi = -1e300, yc = 0;
+      for (int k = 0; k < 3; ++k)
+      {
+        lo = std::min(lo, x[2 * cells[3 * c + k]]), hi = std::max(hi, x[2 * cells[3 * c + k]]);
+        yc += x[2 * cells[3 * c + k] + 1] / 3;
+      }
+      if (lo < 2.1 && hi > 2.1 && yc < 0.3)
+        req.push_back({static_cast<std::int32_t>(c), 0.0, 1.0});
+    }
+    s->form_cracks(req);
+  }
+  ASSERT_GT(a.crack_stats().cracks, 0);
+  const auto cells_before = std::vector<std::int32_t>(b.cells().begin(), b.cells().end());
+  b.renumber_for_locality();
+  EXPECT_NE(cells_before, std::vector<std::int32_t>(b.cells().begin(), b.cells().end()));
+  for (int i = 0; i < 300; ++i)
+    a.step(), b.step();
+  const auto &ea = a.energies(), &eb = b.energies();
+  EXPECT_NEAR(ea.kinetic, eb.kinetic, 1e-10 * ea.kinetic);
+  EXPECT_NEAR(ea.strain, eb.strain, 1e-8 * (ea.strain + ea.kinetic));
+  EXPECT_NEAR(ea.error(), eb.error(), 1e-9);
+  EXPECT_EQ(a.fragments(), b.fragments());
+  EXPECT_EQ(a.num_nodes(), b.num_nodes());
+  const auto pa = a.momentum(), pb = b.momentum();
+  EXPECT_NEAR(pa[0], pb[0], 1e-12 * std::abs(pa[0]) + 1e-15);
+  EXPECT_NEAR(pa[1], pb[1], 1e-12 * std::abs(pa[1]) + 1e-15);
+  for (int d = 0; d < 2; ++d)
+    EXPECT_NEAR(a.displacement()[2 * a.current_node(probe) + d],
+                b.displacement()[2 * b.current_node(probe) + d],
+                1e-9 * std::abs(a.displacement()[2 * a.current_node(probe) + d]) + 1e-15);
+}

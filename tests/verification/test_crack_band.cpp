@@ -87,7 +87,7 @@ Result pull(double h)
     double P = 0;
     for (auto i : right)
       P += s.reactions()[i];
-    r.u.push_back(s.displacement_at_station(2 * probe));
+    r.u.push_back(s.displacement_at_station(2 * static_cast<std::size_t>(s.current_node(probe))));
     r.load.push_back(P);
   }
   test::dump_cracks(s, "crack_band_" + std::to_string(nx));
