@@ -1,7 +1,9 @@
 #pragma once
-/// A text dump of a cracked mesh for a look at it (workflows/plot_cracks.py):
+/// A text dump of a cracked mesh, for a look at it when a test fails:
 /// written only when the environment variable FDEM_DUMP_CRACKS names a
-/// path prefix. For debugging tests, not a result format.
+/// path prefix (file <prefix><name>.txt: a line "nodes cells", then per
+/// node "x y ux uy", then per cell "n0 n1 n2 crack-edge-bits failed").
+/// For debugging tests, not a result format (results.h5 is).
 
 #include "solver/explicit_solver.h"
 
