@@ -708,14 +708,6 @@ void Tri3PlaneStress::principal_stretches(std::int32_t e, std::span<const double
   lmax = std::sqrt(m + r);
 }
 
-void Tri3PlaneStress::shrink_to_fit()
-{
-  conn_.shrink_to_fit(), geom_.shrink_to_fit(), section_.shrink_to_fit(), lc_.shrink_to_fit();
-  state_.eps_p.shrink_to_fit(), state_.kappa.shrink_to_fit(), state_.kappa_u.shrink_to_fit();
-  state_.mode.shrink_to_fit(), state_.failed.shrink_to_fit(), state_.crack_slot.shrink_to_fit();
-  state_.crack_g.shrink_to_fit();
-}
-
 std::size_t Tri3PlaneStress::memory_bytes() const
 {
   return conn_.capacity() * sizeof(std::int32_t) + geom_.capacity() * sizeof(double) +

@@ -176,8 +176,6 @@ public:
                      std::span<double> stress) const;
 
   std::size_t memory_bytes() const;
-  /// Release spare capacity (after a mesh that grew was renumbered).
-  void shrink_to_fit();
 
 private:
   void build_failure(std::span<const double> x, const std::string& source);

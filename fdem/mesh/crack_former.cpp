@@ -79,6 +79,18 @@ public:
   std::int32_t node(std::int32_t c, int k) const { return cells_[3 * c + k]; }
   const double* pos(std::int32_t n) const { return x_.data() + 2 * n; }
 
+  /// The point (1 - t) a + t b of edge (a, b).
+  std::array<double, 2> point(std::int32_t a, std::int32_t b, double t) const
+  {
+    return {(1 - t) * pos(a)[0] + t * pos(b)[0], (1 - t) * pos(a)[1] + t * pos(b)[1]};
+  }
+  /// Twice the area of cell c.
+  double area2(std::int32_t c) const
+  {
+    const double *p0 = pos(node(c, 0)), *p1 = pos(node(c, 1)), *p2 = pos(node(c, 2));
+    return (p1[0] - p0[0]) * (p2[1] - p0[1]) - (p1[1] - p0[1]) * (p2[0] - p0[0]);
+  }
+
   /// Local index of node n in cell c, or -1.
   int local(std::int32_t c, std::int32_t n) const
   {
@@ -173,13 +185,13 @@ public:
   std::int32_t split_edge(std::int32_t a, std::int32_t b, double t)
   {
     const auto around = cells_with_edge(a, b);
-    const double P[2] = {(1 - t) * pos(a)[0] + t * pos(b)[0], (1 - t) * pos(a)[1] + t * pos(b)[1]};
+    const auto P = point(a, b, t);
     for (auto c : around)
     {
       const int k = edge(c, a, b);
       const std::int32_t p = node(c, k), q = node(c, (k + 1) % 3), w = node(c, (k + 2) % 3);
-      if (triangle_quality(pos(p), P, pos(w)) < opt_.min_quality ||
-          triangle_quality(P, pos(q), pos(w)) < opt_.min_quality)
+      if (triangle_quality(pos(p), P.data(), pos(w)) < opt_.min_quality ||
+          triangle_quality(P.data(), pos(q), pos(w)) < opt_.min_quality)
         return -1;
     }
     const auto np = static_cast<std::int32_t>(x_.size() / 2);
@@ -283,6 +295,12 @@ public:
     bool tip;
     double ahead[2];
   };
+  static const Start* find_start(const std::vector<Start>& st, std::int32_t n)
+  {
+    const auto it = std::find_if(st.begin(), st.end(), [n](const Start& o) { return o.node == n; });
+    return it == st.end() ? nullptr : &*it;
+  }
+
   std::vector<Start> starts(const std::vector<std::int32_t>& ps) const
   {
     std::vector<Start> r;
@@ -301,8 +319,7 @@ public:
         {
           Start st{node(c, k), want_tip, {0, 0}};
           const bool ok = want_tip ? tip_direction(st.node, st.ahead) : exterior_node(st.node);
-          if (ok &&
-              std::none_of(r.begin(), r.end(), [&](const Start& o) { return o.node == st.node; }))
+          if (ok && !find_start(r, st.node))
             r.push_back(st);
         }
       if (!r.empty())
@@ -366,16 +383,15 @@ public:
     for (const std::int32_t c : ps)
       for (int k = 0; k < 3; ++k)
       {
-        const auto it = std::find_if(st.begin(), st.end(),
-                                     [&](const Start& o) { return o.node == node(c, k); });
-        if (it == st.end())
+        const Start* it = find_start(st, node(c, k));
+        if (!it)
           continue;
         const std::int32_t v = node(c, k), a = node(c, (k + 1) % 3), b = node(c, (k + 2) % 3);
         const double t = cut(pos(v), d, pos(a), pos(b));
         if (std::isnan(t))
           continue;
-        const double px = (1 - t) * pos(a)[0] + t * pos(b)[0] - pos(v)[0];
-        const double py = (1 - t) * pos(a)[1] + t * pos(b)[1] - pos(v)[1];
+        const auto hit = point(a, b, t);
+        const double px = hit[0] - pos(v)[0], py = hit[1] - pos(v)[1];
         if (it->tip && px * it->ahead[0] + py * it->ahead[1] <= 0.5 * std::hypot(px, py))
           continue; // it would turn by more than 60 degrees, or run back beside the crack
         const double score = std::min(t, 1 - t);
@@ -391,16 +407,9 @@ public:
     if (edge_from_start(ps, st, d, std::cos(std::numbers::pi / 4)))
       return true;
     // Through the centroid of the largest piece.
-    std::int32_t c = ps.front();
-    double amax = 0;
-    for (const std::int32_t p : ps)
-    {
-      const double a = std::abs(
-          (pos(node(p, 1))[0] - pos(node(p, 0))[0]) * (pos(node(p, 2))[1] - pos(node(p, 0))[1]) -
-          (pos(node(p, 1))[1] - pos(node(p, 0))[1]) * (pos(node(p, 2))[0] - pos(node(p, 0))[0]));
-      if (a > amax)
-        amax = a, c = p;
-    }
+    const std::int32_t c = *std::max_element(ps.begin(), ps.end(),
+                                             [&](std::int32_t p, std::int32_t q)
+                                             { return std::abs(area2(p)) < std::abs(area2(q)); });
     return through_centroid(c, r);
   }
 
@@ -414,9 +423,8 @@ public:
     for (const std::int32_t c : ps)
       for (int k = 0; k < 3; ++k)
       {
-        const auto it = std::find_if(st.begin(), st.end(),
-                                     [&](const Start& o) { return o.node == node(c, k); });
-        if (it == st.end())
+        const Start* it = find_start(st, node(c, k));
+        if (!it)
           continue;
         for (const int j : {(k + 1) % 3, (k + 2) % 3})
         {
@@ -475,7 +483,7 @@ public:
     };
     const std::int32_t v0 = vertex_of(hits[0]), v1 = vertex_of(hits[1]);
     if (v0 >= 0 && v1 >= 0)
-      return v0 != v1 ? crack_along(v0, v1) : separate(r);
+      return v0 != v1 ? crack_along(v0, v1) : separate({c, r.dx, r.dy});
     if (v0 >= 0 || v1 >= 0)
     {
       const std::int32_t v = v0 >= 0 ? v0 : v1;
@@ -492,11 +500,6 @@ public:
     const std::int32_t cv = (a1 == a2 || a1 == b2) ? a1 : b1;
     const std::int32_t o1 = a1 == cv ? b1 : a1, o2 = a2 == cv ? b2 : a2;
     const double t1 = hits[0].t, t2 = hits[1].t;
-    auto point = [&](std::int32_t a, std::int32_t b, double t)
-    {
-      return std::array<double, 2>{(1 - t) * pos(a)[0] + t * pos(b)[0],
-                                   (1 - t) * pos(a)[1] + t * pos(b)[1]};
-    };
     const auto P = point(a1, b1, t1), Q = point(a2, b2, t2);
     const double dP = std::hypot(P[0] - pos(o2)[0], P[1] - pos(o2)[1]);
     const double dQ = std::hypot(Q[0] - pos(o1)[0], Q[1] - pos(o1)[1]);

@@ -535,13 +535,13 @@ void ExplicitSolver::apply_cracks(const std::vector<mesh::CrackRequest>& split,
   elements_.inherit_failure_state(old_state, change.cell_parent);
 
   // When the crack segment of a failed element is open along its whole
-  // length (the edge and both its end nodes on the boundary: the crack goes
-  // on beyond it at both ends, or reaches the free boundary), the crack
-  // carries the opening there: all pieces of the element become elastic
-  // again about their plastic strain (stress-free at this instant). At a
-  // crack tip the element stays failed, as in the smeared crack band.
-  // An end node is separated when its cells no longer close around it: at
-  // a tip they still span 2 pi (reference configuration).
+  // length (a boundary edge whose two end nodes are separated: the crack
+  // goes on beyond it at both ends, or reaches the free boundary), the
+  // crack carries the opening there: all pieces of the element become
+  // elastic again, stress-free at this instant (set_cracked). At a crack
+  // tip the element stays failed, as in the smeared crack band. An end node
+  // is separated when its cells no longer close around it: at a tip they
+  // still span 2 pi (reference configuration).
   const auto nn = static_cast<std::int32_t>(x_.size() / 2);
   const auto boundary_bits = mesh::boundary_edge_bits(cells_, nn);
   const auto angle = mesh::node_angle_sums(x_, cells_);
@@ -556,7 +556,8 @@ void ExplicitSolver::apply_cracks(const std::vector<mesh::CrackRequest>& split,
   // The wake: a failed element with no crack of its own that touches an
   // open crack face (a separated node on a crack) is relieved by that
   // crack; it becomes elastic again the same way (else it would stay a
-  // stress-free element hanging on a fragment, free to invert).
+  // stress-free element hanging on a fragment, free to invert). So does a
+  // detached cell, free now.
   std::vector<std::uint8_t> open_face_node(static_cast<std::size_t>(nn), 0);
   for (std::size_t c = 0; c < ncell; ++c)
     for (int k = 0; k < 3; ++k)
@@ -568,7 +569,8 @@ void ExplicitSolver::apply_cracks(const std::vector<mesh::CrackRequest>& split,
   {
     if (fs.failed[c] != 1)
       continue;
-    bool open = crack_group_[c] >= 0 && open_group[crack_group_[c]];
+    bool open = requested[change.cell_parent[c]] == 2 ||
+                (crack_group_[c] >= 0 && open_group[crack_group_[c]]);
     if (crack_group_[c] < 0)
       for (int k = 0; k < 3 && !open; ++k)
         open = open_face_node[cells_[3 * c + k]] != 0;
@@ -582,13 +584,6 @@ void ExplicitSolver::apply_cracks(const std::vector<mesh::CrackRequest>& split,
     elements_.set_cracked(static_cast<std::int32_t>(c), u_);
     ++crack_stats_.opened;
   }
-  // A detached cell is free: elastic again about its present shape.
-  for (std::size_t c = 0; c < ncell && elements_.has_failure(); ++c)
-    if (requested[change.cell_parent[c]] == 2 && fs.failed[c] == 1)
-    {
-      elements_.set_cracked(static_cast<std::int32_t>(c), u_);
-      ++crack_stats_.opened;
-    }
   const double ke_after = nodal_kinetic_energy();
   energy_.topology += ke_before - ke_after;
   energy_.dissipated += ke_before - ke_after;
