@@ -4,6 +4,7 @@ find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(fmt REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 # HDF5 1.10 (OpenMPI build, as dolfinx uses it). Only the serial C API is
 # used by fdem; the parallel build's headers include mpi.h, hence MPI.

@@ -3,6 +3,7 @@ configure_file(core/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/core/vers
 add_library(fdem
   driver/run.cpp
   element/block_schedule.cpp
+  element/solid3d.cpp
   element/tri3_plane_stress.cpp
   io/atomic_file.cpp
   io/toml_reader.cpp
@@ -28,7 +29,7 @@ target_include_directories(fdem PUBLIC
 target_compile_definitions(fdem PRIVATE FDEM_DATA_DIR="${FDEM_DATA_DIR}")
 target_link_libraries(fdem
   PUBLIC fdem::options OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus fmt::fmt
-  PRIVATE gmsh::gmsh hdf5::hdf5 MPI::MPI_C nlohmann_json::nlohmann_json)
+  PRIVATE Eigen3::Eigen gmsh::gmsh hdf5::hdf5 MPI::MPI_C nlohmann_json::nlohmann_json)
 
 add_executable(fdem_cli app/main.cpp)
 set_target_properties(fdem_cli PROPERTIES OUTPUT_NAME fdem RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -11,7 +11,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libgmsh-dev gmsh
   libhdf5-openmpi-dev hdf5-tools
-  libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libfmt-dev
+  libeigen3-dev libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libfmt-dev
   libgtest-dev libbenchmark-dev
   python3-numpy python3-matplotlib python3-h5py
 )

@@ -9,7 +9,7 @@ include(GoogleTest)
 function(fdem_add_gtest name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LABELS;DEFINITIONS;PROPERTIES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE fdem::fdem GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE fdem::fdem Eigen3::Eigen GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_compile_definitions(${name} PRIVATE
     FDEM_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"

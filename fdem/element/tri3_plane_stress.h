@@ -11,6 +11,7 @@
 /// rotations.
 
 #include "element/block_schedule.h"
+#include "element/element_set.h"
 #include "material/elastic_material.h"
 #include "material/hoffman.h"
 #include "mesh/crack_former.h"
@@ -47,7 +48,8 @@ struct SectionFailure
 struct Section
 {
   std::string name;
-  material::Stiffness2D Q{}; ///< global-axes plane-stress stiffness
+  material::Stiffness2D Q{}; ///< global-axes plane-stress stiffness (2D)
+  material::Stiffness3D C{}; ///< global-axes 3D stiffness (3D)
   double rho = 0;
   double thickness = 0;
   SectionFailure failure;
@@ -88,17 +90,7 @@ struct SectionFailureData
   double pg[3] = {0, 0, 0};
 };
 
-/// Result of the stable time step search.
-struct StableStep
-{
-  double dt = 0;           ///< smallest 2 / omega_max over the elements
-  std::int32_t cell = -1;  ///< element that sets it
-  double wave_speed = 0;   ///< largest plane wave speed of that element's section
-  double length = 0;       ///< dt * wave_speed: the element's effective length
-  double min_altitude = 0; ///< smallest altitude of that element
-};
-
-class Tri3PlaneStress
+class Tri3PlaneStress final : public ElementSet
 {
 public:
   /// Block size of the threading schedule (elements per block).
@@ -113,7 +105,8 @@ public:
              std::int32_t block_size = default_block_size);
   bool finite() const { return finite_; }
 
-  std::int32_t size() const { return static_cast<std::int32_t>(section_.size()); }
+  int dim() const override { return 2; }
+  std::int32_t size() const override { return static_cast<std::int32_t>(section_.size()); }
   std::int32_t num_nodes() const { return num_nodes_; }
   std::span<const std::int32_t> connectivity() const { return conn_; }
   std::span<const std::int32_t> section_of_cell() const { return section_; }
@@ -128,7 +121,7 @@ public:
   /// per step) and each thread adds the energy it dissipates to dissipation_slot[thread].
   void add_internal_forces(std::span<const double> u, std::span<double> f, bool energy,
                            std::span<double> energy_slot,
-                           std::span<double> dissipation_slot = {}) const;
+                           std::span<double> dissipation_slot = {}) const override;
 
   /// True when some section has a failure model.
   bool has_failure() const { return has_failure_; }
@@ -154,28 +147,28 @@ public:
 
   /// Smallest det F = det(I + du/dX) over the elements, and where (cell may
   /// be null): an element is inverted when it is <= 0.
-  double min_jacobian(std::span<const double> u, std::int32_t* cell = nullptr) const;
+  double min_jacobian(std::span<const double> u, std::int32_t* cell = nullptr) const override;
   /// Smallest and largest principal stretch of element e (finite F).
   void principal_stretches(std::int32_t e, std::span<const double> u, double& lmin,
                            double& lmax) const;
 
   /// Strain energy 1/2 sum V S:E (serial; for tests and output).
-  double strain_energy(std::span<const double> u) const;
+  double strain_energy(std::span<const double> u) const override;
 
   /// Lumped mass: each node gets rho V / 3 of every element around it.
-  void add_lumped_mass(std::span<double> node_mass) const;
+  void add_lumped_mass(std::span<double> node_mass) const override;
 
   /// Exact element bound of the lumped-mass central-difference limit:
   /// dt_e = 2 / sqrt(lambda_max(M_e^-1 K_e)); the global limit is at least
   /// the smallest of these (the element eigenvalue inequality).
-  StableStep stable_time_step(std::span<const double> x) const;
+  StableStep stable_time_step(std::span<const double> x) const override;
 
   /// Green-Lagrange strain (tensor components xx, yy, xy) and Cauchy
   /// stress (xx, yy, xy) per cell.
   void strain_stress(std::span<const double> u, std::span<double> strain,
                      std::span<double> stress) const;
 
-  std::size_t memory_bytes() const;
+  std::size_t memory_bytes() const override;
 
 private:
   void build_failure(std::span<const double> x, const std::string& source);

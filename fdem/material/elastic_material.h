@@ -55,4 +55,35 @@ double max_wave_speed(const Stiffness2D& q, double rho);
 /// (and hence plane-stress stiffness), else the reason.
 std::string positive_definiteness_problem(const ElasticMaterial& m);
 
+/// Largest eigenvalue of the symmetric 3x3 matrix with upper triangle
+/// (a11, a12, a13, a22, a23, a33); the closed form of max_eigenvalue_sym3.
+double max_eigenvalue_sym3(double a11, double a12, double a13, double a22, double a23, double a33);
+
+/// Symmetric 6x6 stiffness, row-major, Voigt order [xx, yy, zz, xy, yz, xz]
+/// with engineering shear strains (the order of material::Hoffman3D).
+using Stiffness3D = std::array<double, 36>;
+
+/// 3D stiffness C in material axes [11, 22, 33, 12, 23, 13]: the exact
+/// inverse of the orthotropic compliance (S11 = 1/E1, S22 = 1/E2,
+/// S33 = 1/E3, S12 = -nu12/E1, S13 = -nu13/E1, S23 = -nu23/E2,
+/// S44 = 1/G12, S55 = 1/G23, S66 = 1/G13). The constants are assumed valid
+/// (see positive_definiteness_problem).
+Stiffness3D stiffness_3d(const ElasticMaterial& m);
+
+/// Stiffness in global axes of a ply whose fibre direction is at
+/// `angle_deg` degrees from the global x axis, rotated about the global z
+/// axis (the laminate normal), counter-clockwise: C_global = T^T C T with T
+/// the engineering-strain rotation from global to ply axes. Agrees with the
+/// 2D `rotate` on the in-plane entries (xx, yy, xy).
+Stiffness3D rotate_about_z(const Stiffness3D& c, double angle_deg);
+
+/// Largest plane wave speed sqrt(lambda_max(Gamma(n)) / rho) over all
+/// propagation directions n, Gamma_ik = C_ijkl n_j n_l being the acoustic
+/// tensor of c. For an isotropic material this is the dilatational speed
+/// sqrt((lambda + 2 mu) / rho). Found by sampling a Fibonacci lattice of
+/// 2000 directions on the half sphere (plus the coordinate axes), then a
+/// pattern search on the sphere from the best few samples, converged to a
+/// step of 1e-10 rad.
+double max_wave_speed_3d(const Stiffness3D& c, double rho);
+
 } // namespace fdem::material

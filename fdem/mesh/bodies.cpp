@@ -13,16 +13,16 @@ std::vector<std::int32_t> separate_bodies(Mesh& mesh, std::span<const std::int32
   const std::int32_t nn = mesh.num_nodes();
   const std::int32_t nc = mesh.num_cells();
   const int gd = mesh.gdim;
-  const int npc = nodes_per_cell(mesh.cell_type);
+  const auto off = mesh.offsets();
   // (old node, body) -> new node; the first body seen keeps the old index.
   std::vector<std::int32_t> first_body(nn, -1);
   std::map<std::pair<std::int32_t, std::int32_t>, std::int32_t> copies;
   std::vector<std::int32_t> node_body;
   std::vector<std::vector<std::int32_t>> copies_of(nn);
   for (std::int32_t c = 0; c < nc; ++c)
-    for (int k = 0; k < npc; ++k)
+    for (std::int32_t k = off[c]; k < off[c + 1]; ++k)
     {
-      const std::int32_t n = mesh.cells[c * npc + k];
+      const std::int32_t n = mesh.cells[k];
       if (first_body[n] < 0)
         first_body[n] = body_of_cell[c];
     }
@@ -30,9 +30,9 @@ std::vector<std::int32_t> separate_bodies(Mesh& mesh, std::span<const std::int32
   for (std::int32_t n = 0; n < nn; ++n)
     copies_of[n].push_back(n);
   for (std::int32_t c = 0; c < nc; ++c)
-    for (int k = 0; k < npc; ++k)
+    for (std::int32_t k = off[c]; k < off[c + 1]; ++k)
     {
-      std::int32_t& n = mesh.cells[c * npc + k];
+      std::int32_t& n = mesh.cells[k];
       const std::int32_t b = body_of_cell[c];
       const std::int32_t orig = n;
       if (orig >= nn || first_body[orig] == b)
@@ -67,22 +67,35 @@ std::vector<std::int32_t> separate_bodies(Mesh& mesh, std::span<const std::int32
     g.nodes = std::move(nodes);
     if (g.facets.empty())
       continue;
-    // The body of a facet: the first body (in copy order) that has a copy
-    // of both its nodes.
+    // The body of a facet: the first body (in copy order of its first
+    // node) that has a copy of all its nodes.
+    const int fs = facet_stride(gd);
     std::vector<std::int32_t> facets;
-    for (std::size_t f = 0; f + 1 < g.facets.size(); f += 2)
+    for (std::size_t f = 0; f + fs <= g.facets.size(); f += fs)
     {
-      const std::int32_t a = g.facets[f], b = g.facets[f + 1];
-      // find a body in which both a and b have a copy used by one cell
+      const std::int32_t a = g.facets[f];
       std::int32_t body = -1;
       for (auto ca : copies_of[a])
-        for (auto cb : copies_of[b])
-          if (body < 0 && node_body[ca] == node_body[cb])
-            body = node_body[ca];
+      {
+        bool all = true;
+        for (int j = 1; j < fs && all; ++j)
+        {
+          const std::int32_t b = g.facets[f + j];
+          if (b < 0)
+            continue;
+          all = std::any_of(copies_of[b].begin(), copies_of[b].end(),
+                            [&](std::int32_t cb) { return node_body[cb] == node_body[ca]; });
+        }
+        if (all)
+        {
+          body = node_body[ca];
+          break;
+        }
+      }
       if (body < 0)
         body = first_body[a];
-      facets.push_back(body_copy(a, body));
-      facets.push_back(body_copy(b, body));
+      for (int j = 0; j < fs; ++j)
+        facets.push_back(g.facets[f + j] < 0 ? -1 : body_copy(g.facets[f + j], body));
     }
     g.facets = std::move(facets);
   }

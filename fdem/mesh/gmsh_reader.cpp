@@ -54,7 +54,64 @@ public:
 // gmsh element type numbers (see gmsh's documentation of the MSH format).
 constexpr int gmsh_line2 = 1;
 constexpr int gmsh_triangle3 = 2;
+constexpr int gmsh_quad4 = 3;
+constexpr int gmsh_tet4 = 4;
+constexpr int gmsh_hex8 = 5;
+constexpr int gmsh_prism6 = 6;
 constexpr int gmsh_point = 15;
+
+std::string type_name(int t)
+{
+  std::string name;
+  int d = 0, order = 0, nn = 0, npv = 0;
+  std::vector<double> lc;
+  gmsh::model::mesh::getElementProperties(t, name, d, order, nn, lc, npv);
+  return name;
+}
+
+/// det(dx/dxi) at the cell's reference centre: the sign of its orientation.
+double centre_jacobian(CellType t, const double* const* p)
+{
+  double j[3][3] = {};
+  auto col = [&](int c, const double* a, const double* b, double w)
+  {
+    for (int d = 0; d < 3; ++d)
+      j[d][c] += w * (b[d] - a[d]);
+  };
+  if (t == CellType::tetrahedron4)
+  {
+    for (int c = 0; c < 3; ++c)
+      col(c, p[0], p[c + 1], 1.0);
+  }
+  else if (t == CellType::wedge6)
+  {
+    // dN/dxi at (1/3, 1/3, 0): the mean of the two triangles' edges, and
+    // half the mean vertical edge.
+    for (int c = 0; c < 2; ++c)
+    {
+      col(c, p[0], p[c + 1], 0.5);
+      col(c, p[3], p[c + 4], 0.5);
+    }
+    for (int a = 0; a < 3; ++a)
+      col(2, p[a], p[a + 3], 1.0 / 6.0);
+  }
+  else
+  {
+    // Hexahedron at the centre: one eighth of the sums of the edges along xi, eta, zeta.
+    const int ex[4][2] = {{0, 1}, {3, 2}, {4, 5}, {7, 6}};
+    const int ey[4][2] = {{0, 3}, {1, 2}, {4, 7}, {5, 6}};
+    const int ez[4][2] = {{0, 4}, {1, 5}, {2, 6}, {3, 7}};
+    for (int k = 0; k < 4; ++k)
+    {
+      col(0, p[ex[k][0]], p[ex[k][1]], 0.125);
+      col(1, p[ey[k][0]], p[ey[k][1]], 0.125);
+      col(2, p[ez[k][0]], p[ez[k][1]], 0.125);
+    }
+  }
+  return j[0][0] * (j[1][1] * j[2][2] - j[1][2] * j[2][1]) -
+         j[0][1] * (j[1][0] * j[2][2] - j[1][2] * j[2][0]) +
+         j[0][2] * (j[1][0] * j[2][1] - j[1][1] * j[2][0]);
+}
 } // namespace
 
 Mesh read_gmsh(const std::filesystem::path& path)
@@ -85,46 +142,87 @@ Mesh read_gmsh(const std::filesystem::path& path)
 
   if (ext == ".geo")
   {
-    gmsh::model::mesh::generate(2);
+    gmsh::vectorpair vols;
+    gmsh::model::getEntities(vols, 3);
+    gmsh::model::mesh::generate(vols.empty() ? 2 : 3);
     if (auto err = GmshSession::first_error(); !err.empty())
       throw InputError(fmt::format("{}: gmsh cannot mesh the geometry: {}", file, err));
   }
 
-  // Only linear triangles are supported in this version: refuse the rest
-  // rather than silently dropping cells.
+  // 2D meshes: linear triangles. 3D meshes: linear tetrahedra, wedges
+  // (prisms) and hexahedra, mixed. Refuse the rest rather than silently
+  // dropping cells.
+  std::vector<int> types3;
+  gmsh::model::mesh::getElementTypes(types3, 3);
+  const bool three_d = !types3.empty();
+  if (three_d)
+  {
+    for (int t : types3)
+      if (t != gmsh_tet4 && t != gmsh_prism6 && t != gmsh_hex8)
+        throw InputError(fmt::format("{}: element type '{}' is not supported (3D meshes: 4-node "
+                                     "tetrahedra, 6-node wedges, 8-node hexahedra)",
+                                     file, type_name(t)));
+  }
+  else
   {
     std::vector<int> types;
     gmsh::model::mesh::getElementTypes(types, 2);
     for (int t : types)
       if (t != gmsh_triangle3)
-      {
-        std::string name;
-        int d = 0, order = 0, nn = 0, npv = 0;
-        std::vector<double> lc;
-        gmsh::model::mesh::getElementProperties(t, name, d, order, nn, lc, npv);
         throw InputError(fmt::format(
-            "{}: element type '{}' is not supported (only 3-node triangles)", file, name));
-      }
-    gmsh::model::mesh::getElementTypes(types, 3);
-    if (!types.empty())
-      throw InputError(
-          fmt::format("{}: the mesh has 3D cells; only 2D meshes are supported", file));
+            "{}: element type '{}' is not supported (only 3-node triangles)", file, type_name(t)));
   }
 
   Mesh mesh;
-  mesh.gdim = 2;
-  mesh.cell_type = CellType::triangle3;
+  mesh.gdim = three_d ? 3 : 2;
+  mesh.cell_type = three_d ? CellType::mixed : CellType::triangle3;
   mesh.source = file;
 
   std::vector<std::size_t> node_tags;
   std::vector<double> coord, param;
   gmsh::model::mesh::getNodes(node_tags, coord, param, -1, -1, false, false);
-  // Triangles surface by surface. A surface whose triangles are mostly
-  // clockwise was drawn with a reversed orientation: all its triangles are
-  // flipped. A clockwise triangle among counter-clockwise ones is tangled and
-  // left for the element set to refuse with its number and position.
   std::vector<std::size_t> elem_tags, elem_nodes;
+  std::vector<CellType> elem_types;
+  if (three_d)
   {
+    // Volume cells, volume by volume, in gmsh's node order; an inverted
+    // cell is refused with its tag.
+    std::unordered_map<std::size_t, std::size_t> pos;
+    pos.reserve(node_tags.size());
+    for (std::size_t i = 0; i < node_tags.size(); ++i)
+      pos[node_tags[i]] = i;
+    gmsh::vectorpair volumes;
+    gmsh::model::getEntities(volumes, 3);
+    for (auto [dim, tag] : volumes)
+      for (const auto& [gt, ct] :
+           {std::pair{gmsh_tet4, CellType::tetrahedron4}, std::pair{gmsh_prism6, CellType::wedge6},
+            std::pair{gmsh_hex8, CellType::hexahedron8}})
+      {
+        std::vector<std::size_t> et, en;
+        gmsh::model::mesh::getElementsByType(gt, et, en, tag);
+        const int npc = nodes_per_cell(ct);
+        for (std::size_t e = 0; e < et.size(); ++e)
+        {
+          const double* p[8];
+          for (int k = 0; k < npc; ++k)
+            p[k] = &coord[3 * pos.at(en[npc * e + k])];
+          const double det = centre_jacobian(ct, p);
+          if (!(det > 0))
+            throw InputError(fmt::format("{}: {} {} of volume {} is inverted or degenerate "
+                                         "(Jacobian determinant {:.6g} at its centre)",
+                                         file, cell_type_name(ct), et[e], tag, det));
+          elem_types.push_back(ct);
+        }
+        elem_tags.insert(elem_tags.end(), et.begin(), et.end());
+        elem_nodes.insert(elem_nodes.end(), en.begin(), en.end());
+      }
+  }
+  else
+  {
+    // Triangles surface by surface. A surface whose triangles are mostly
+    // clockwise was drawn with a reversed orientation: all its triangles are
+    // flipped. A clockwise triangle among counter-clockwise ones is tangled and
+    // left for the element set to refuse with its number and position.
     std::unordered_map<std::size_t, std::size_t> pos;
     pos.reserve(node_tags.size());
     for (std::size_t i = 0; i < node_tags.size(); ++i)
@@ -161,6 +259,7 @@ Mesh read_gmsh(const std::filesystem::path& path)
       }
       elem_tags.insert(elem_tags.end(), et.begin(), et.end());
       elem_nodes.insert(elem_nodes.end(), en.begin(), en.end());
+      elem_types.insert(elem_types.end(), et.size(), CellType::triangle3);
     }
   }
   // Keep only nodes used by triangles, in gmsh's order.
@@ -170,6 +269,7 @@ Mesh read_gmsh(const std::filesystem::path& path)
   for (std::size_t i = 0; i < node_tags.size(); ++i)
     tag_to_pos[node_tags[i]] = i;
   mesh.cells.reserve(elem_nodes.size());
+  const int gd = mesh.gdim;
   for (std::size_t tag : elem_nodes)
   {
     auto [it, inserted] =
@@ -178,11 +278,26 @@ Mesh read_gmsh(const std::filesystem::path& path)
     {
       auto p = tag_to_pos.find(tag);
       if (p == tag_to_pos.end())
-        throw InputError(fmt::format("{}: triangle refers to unknown node {}", file, tag));
-      mesh.x.push_back(coord[3 * p->second]);
-      mesh.x.push_back(coord[3 * p->second + 1]);
+        throw InputError(fmt::format("{}: a cell refers to unknown node {}", file, tag));
+      for (int d = 0; d < gd; ++d)
+        mesh.x.push_back(coord[3 * p->second + d]);
     }
     mesh.cells.push_back(it->second);
+  }
+  if (three_d)
+  {
+    mesh.cell_types = elem_types;
+    mesh.cell_offsets.assign(1, 0);
+    for (auto t : elem_types)
+      mesh.cell_offsets.push_back(mesh.cell_offsets.back() + nodes_per_cell(t));
+    // One type only: a uniform mesh.
+    if (!elem_types.empty() && std::all_of(elem_types.begin(), elem_types.end(),
+                                           [&](CellType t) { return t == elem_types[0]; }))
+    {
+      mesh.cell_type = elem_types[0];
+      mesh.cell_types.clear();
+      mesh.cell_offsets.clear();
+    }
   }
   std::unordered_map<std::size_t, std::int32_t> cell_of_tag;
   cell_of_tag.reserve(elem_tags.size());
@@ -211,15 +326,33 @@ Mesh read_gmsh(const std::filesystem::path& path)
         {
           auto it = tag_to_index.find(t);
           if (it == tag_to_index.end())
-            throw InputError(
-                fmt::format("{}: physical group '{}' has node {} that belongs to no triangle", file,
-                            g.name, t));
+            throw InputError(fmt::format(
+                "{}: physical group '{}' has node {} that belongs to no cell", file, g.name, t));
           return it->second;
         };
-        if (types[k] == gmsh_triangle3)
+        const bool cell_type =
+            three_d ? (types[k] == gmsh_tet4 || types[k] == gmsh_prism6 || types[k] == gmsh_hex8)
+                    : types[k] == gmsh_triangle3;
+        if (cell_type)
         {
           for (std::size_t t : etags[k])
             g.cells.push_back(cell_of_tag.at(t));
+          for (std::size_t t : enodes[k])
+            g.nodes.push_back(node_index(t));
+        }
+        else if (three_d && (types[k] == gmsh_triangle3 || types[k] == gmsh_quad4))
+        {
+          const int n = types[k] == gmsh_triangle3 ? 3 : 4;
+          for (std::size_t f = 0; f < enodes[k].size(); f += n)
+          {
+            for (int j = 0; j < 4; ++j)
+              g.facets.push_back(j < n ? node_index(enodes[k][f + j]) : -1);
+            for (int j = 0; j < n; ++j)
+              g.nodes.push_back(node_index(enodes[k][f + j]));
+          }
+        }
+        else if (three_d && types[k] == gmsh_line2)
+        {
           for (std::size_t t : enodes[k])
             g.nodes.push_back(node_index(t));
         }

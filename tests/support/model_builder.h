@@ -48,6 +48,7 @@ inline model::Model model_on(mesh::Mesh mesh, const material::ElasticMaterial& m
   element::Section s;
   s.name = "domain";
   s.Q = material::rotate(material::plane_stress_stiffness(mat), angle);
+  s.C = material::rotate_about_z(material::stiffness_3d(mat), angle);
   s.rho = mat.rho;
   s.thickness = thickness;
   m.sections = {s};
@@ -56,6 +57,34 @@ inline model::Model model_on(mesh::Mesh mesh, const material::ElasticMaterial& m
   m.initial_velocity.assign(m.mesh.x.size(), 0.0);
   m.time.end = 1.0;
   return m;
+}
+
+/// Perturb the interior nodes of a 3D mesh (those strictly inside its
+/// bounding box) by up to amplitude / 2 in each direction.
+inline void perturb_interior_3d(mesh::Mesh& m, double amplitude, unsigned seed = 1)
+{
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (std::int32_t n = 0; n < m.num_nodes(); ++n)
+    for (int d = 0; d < 3; ++d)
+      lo[d] = std::min(lo[d], m.x[3 * n + d]), hi[d] = std::max(hi[d], m.x[3 * n + d]);
+  unsigned s = seed;
+  auto rnd = [&s]
+  {
+    s = s * 1664525u + 1013904223u;
+    return static_cast<double>(s >> 8) / static_cast<double>(1u << 24) - 0.5;
+  };
+  for (std::int32_t n = 0; n < m.num_nodes(); ++n)
+  {
+    bool inside = true;
+    for (int d = 0; d < 3; ++d)
+    {
+      const double tol = 1e-12 * (hi[d] - lo[d]);
+      inside = inside && m.x[3 * n + d] - lo[d] > tol && hi[d] - m.x[3 * n + d] > tol;
+    }
+    if (inside)
+      for (int d = 0; d < 3; ++d)
+        m.x[3 * n + d] += amplitude * rnd();
+  }
 }
 
 /// Perturb interior nodes of a structured rectangle mesh so that it is irregular.

@@ -1,0 +1,53 @@
+#pragma once
+/// The interface the solver drives a set of elements through: one virtual
+/// call per operation on the whole set, never per element. Implementations
+/// keep their elements in flat arrays and run data-oriented kernels
+/// (element/tri3_plane_stress.h in 2D, element/solid3d.h in 3D).
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+namespace fdem::element
+{
+
+/// Result of the stable time step search.
+struct StableStep
+{
+  double dt = 0;           ///< smallest 2 / omega_max over the elements
+  std::int32_t cell = -1;  ///< element that sets it
+  double wave_speed = 0;   ///< largest plane wave speed of that element's section
+  double length = 0;       ///< dt * wave_speed: the element's effective length
+  double min_altitude = 0; ///< smallest altitude (2D) or height (3D) of that element
+};
+
+class ElementSet
+{
+public:
+  virtual ~ElementSet() = default;
+
+  /// Spatial dimension of the set: 2 or 3 dofs per node.
+  virtual int dim() const = 0;
+  /// Number of elements (cells of the mesh, in mesh order).
+  virtual std::int32_t size() const = 0;
+
+  /// f += f_int(u). Must be called by every thread of an enclosing OpenMP
+  /// parallel region (or outside any, then serially). With `energy`, each
+  /// thread adds its share of the strain energy to
+  /// energy_slot[omp_get_thread_num()]; the energy dissipated by a failure
+  /// model goes to dissipation_slot[thread].
+  virtual void add_internal_forces(std::span<const double> u, std::span<double> f, bool energy,
+                                   std::span<double> energy_slot,
+                                   std::span<double> dissipation_slot) const = 0;
+  /// Lumped mass: each node gets its share of every element around it.
+  virtual void add_lumped_mass(std::span<double> node_mass) const = 0;
+  /// Exact element bound of the lumped-mass central-difference limit.
+  virtual StableStep stable_time_step(std::span<const double> x) const = 0;
+  /// Strain energy (serial; for tests and output).
+  virtual double strain_energy(std::span<const double> u) const = 0;
+  /// Smallest det F over the elements, and where (cell may be null).
+  virtual double min_jacobian(std::span<const double> u, std::int32_t* cell = nullptr) const = 0;
+  virtual std::size_t memory_bytes() const = 0;
+};
+
+} // namespace fdem::element

@@ -1,0 +1,648 @@
+#include "element/solid3d.h"
+
+#include "core/error.h"
+
+#include <Eigen/Eigenvalues>
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+namespace fdem::element
+{
+
+namespace
+{
+
+using mesh::CellType;
+
+/// Reference element: integration points, weights, shape functions and
+/// their derivatives there.
+struct Reference
+{
+  int npc = 0, ngp = 0;
+  std::array<double, 8> w{};
+  std::array<std::array<double, 8>, 8> N{};   ///< [gp][node]
+  std::array<std::array<double, 24>, 8> dN{}; ///< [gp][3 * node + k]: dN/dxi_k
+};
+
+Reference reference(CellType t)
+{
+  Reference r;
+  const double g = 1.0 / std::sqrt(3.0);
+  if (t == CellType::tetrahedron4)
+  {
+    r.npc = 4;
+    r.ngp = 1;
+    r.w[0] = 1.0 / 6.0;
+    r.N[0] = {0.25, 0.25, 0.25, 0.25};
+    const double d[4][3] = {{-1, -1, -1}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    for (int a = 0; a < 4; ++a)
+      for (int k = 0; k < 3; ++k)
+        r.dN[0][3 * a + k] = d[a][k];
+  }
+  else if (t == CellType::wedge6)
+  {
+    r.npc = 6;
+    r.ngp = 2;
+    const double xi = 1.0 / 3.0, eta = 1.0 / 3.0;
+    const double L[3] = {1 - xi - eta, xi, eta};
+    const double dL[3][2] = {{-1, -1}, {1, 0}, {0, 1}};
+    for (int q = 0; q < 2; ++q)
+    {
+      const double z = q == 0 ? -g : g;
+      r.w[q] = 0.5; // triangle area 1/2 times the Gauss weight 1
+      for (int a = 0; a < 3; ++a)
+        for (int top = 0; top < 2; ++top)
+        {
+          const double h = top ? 0.5 * (1 + z) : 0.5 * (1 - z);
+          const double dh = top ? 0.5 : -0.5;
+          const int n = a + 3 * top;
+          r.N[q][n] = L[a] * h;
+          r.dN[q][3 * n] = dL[a][0] * h;
+          r.dN[q][3 * n + 1] = dL[a][1] * h;
+          r.dN[q][3 * n + 2] = L[a] * dh;
+        }
+    }
+  }
+  else if (t == CellType::hexahedron8)
+  {
+    r.npc = 8;
+    r.ngp = 8;
+    const double c[8][3] = {{-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1},
+                            {-1, -1, 1},  {1, -1, 1},  {1, 1, 1},  {-1, 1, 1}};
+    for (int q = 0; q < 8; ++q)
+    {
+      const double p[3] = {c[q][0] * g, c[q][1] * g, c[q][2] * g};
+      r.w[q] = 1.0;
+      for (int a = 0; a < 8; ++a)
+      {
+        const double f0 = 1 + c[a][0] * p[0], f1 = 1 + c[a][1] * p[1], f2 = 1 + c[a][2] * p[2];
+        r.N[q][a] = 0.125 * f0 * f1 * f2;
+        r.dN[q][3 * a] = 0.125 * c[a][0] * f1 * f2;
+        r.dN[q][3 * a + 1] = 0.125 * f0 * c[a][1] * f2;
+        r.dN[q][3 * a + 2] = 0.125 * f0 * f1 * c[a][2];
+      }
+    }
+  }
+  return r;
+}
+
+const Reference& reference_of(CellType t)
+{
+  static const Reference tet = reference(CellType::tetrahedron4);
+  static const Reference wedge = reference(CellType::wedge6);
+  static const Reference hex = reference(CellType::hexahedron8);
+  return t == CellType::tetrahedron4 ? tet : t == CellType::wedge6 ? wedge : hex;
+}
+
+/// S = C E for the orthotropic-about-z stiffness (13 entries, see ctab_),
+/// Voigt [xx, yy, zz, xy, yz, xz], engineering shear in E.
+inline void stress_from(const double* c, const double e[6], double s[6])
+{
+  s[0] = c[0] * e[0] + c[1] * e[1] + c[2] * e[2] + c[3] * e[3];
+  s[1] = c[1] * e[0] + c[4] * e[1] + c[5] * e[2] + c[6] * e[3];
+  s[2] = c[2] * e[0] + c[5] * e[1] + c[7] * e[2] + c[8] * e[3];
+  s[3] = c[3] * e[0] + c[6] * e[1] + c[8] * e[2] + c[9] * e[3];
+  s[4] = c[10] * e[4] + c[11] * e[5];
+  s[5] = c[11] * e[4] + c[12] * e[5];
+}
+
+/// Forces of elements [e0, e1) of one group. NPC nodes, NGP points.
+template <int NPC, int NGP, bool FINITE, bool ENERGY>
+double solid_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __restrict conn,
+                    const double* __restrict geom, const std::int32_t* __restrict section,
+                    const double* __restrict ctab, const double* __restrict u, double* __restrict f)
+{
+  constexpr int G = 3 * NPC + 1;
+  double energy = 0;
+  for (std::int32_t e = e0; e < e1; ++e)
+  {
+    const std::int32_t* n = conn + static_cast<std::size_t>(e) * NPC;
+    double ue[3][NPC];
+    for (int a = 0; a < NPC; ++a)
+      for (int i = 0; i < 3; ++i)
+        ue[i][a] = u[3 * static_cast<std::size_t>(n[a]) + i];
+    const double* c = ctab + 13 * section[e];
+    double fe[3][NPC] = {};
+    for (int q = 0; q < NGP; ++q)
+    {
+      const double* g = geom + (static_cast<std::size_t>(e) * NGP + q) * G;
+      double H[3][3];
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+        {
+          double s = 0;
+          for (int a = 0; a < NPC; ++a)
+            s += ue[i][a] * g[j * NPC + a];
+          H[i][j] = s;
+        }
+      double E[6] = {H[0][0],           H[1][1],           H[2][2],
+                     H[0][1] + H[1][0], H[1][2] + H[2][1], H[0][2] + H[2][0]};
+      if constexpr (FINITE)
+      {
+        // E = 1/2 (H + H^T + H^T H): add the quadratic part.
+        double HtH[3][3];
+        for (int i = 0; i < 3; ++i)
+          for (int j = i; j < 3; ++j)
+            HtH[i][j] = H[0][i] * H[0][j] + H[1][i] * H[1][j] + H[2][i] * H[2][j];
+        E[0] += 0.5 * HtH[0][0];
+        E[1] += 0.5 * HtH[1][1];
+        E[2] += 0.5 * HtH[2][2];
+        E[3] += HtH[0][1];
+        E[4] += HtH[1][2];
+        E[5] += HtH[0][2];
+      }
+      double S[6];
+      stress_from(c, E, S);
+      const double w = g[3 * NPC];
+      if constexpr (ENERGY)
+        energy +=
+            0.5 * w *
+            (S[0] * E[0] + S[1] * E[1] + S[2] * E[2] + S[3] * E[3] + S[4] * E[4] + S[5] * E[5]);
+      // P = F S (first Piola-Kirchhoff), times the weight.
+      const double St[3][3] = {{S[0], S[3], S[5]}, {S[3], S[1], S[4]}, {S[5], S[4], S[2]}};
+      double P[3][3];
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+        {
+          double p = St[i][j];
+          if constexpr (FINITE)
+            p += H[i][0] * St[0][j] + H[i][1] * St[1][j] + H[i][2] * St[2][j];
+          P[i][j] = w * p;
+        }
+      for (int i = 0; i < 3; ++i)
+        for (int a = 0; a < NPC; ++a)
+          fe[i][a] += P[i][0] * g[a] + P[i][1] * g[NPC + a] + P[i][2] * g[2 * NPC + a];
+    }
+    for (int a = 0; a < NPC; ++a)
+      for (int i = 0; i < 3; ++i)
+        f[3 * static_cast<std::size_t>(n[a]) + i] += fe[i][a];
+  }
+  return energy;
+}
+
+using Kernel = double (*)(std::int32_t, std::int32_t, const std::int32_t*, const double*,
+                          const std::int32_t*, const double*, const double*, double*);
+
+template <int NPC, int NGP> Kernel pick(bool finite, bool energy)
+{
+  if (finite)
+    return energy ? solid_forces<NPC, NGP, true, true> : solid_forces<NPC, NGP, true, false>;
+  return energy ? solid_forces<NPC, NGP, false, true> : solid_forces<NPC, NGP, false, false>;
+}
+
+Kernel kernel_for(CellType t, bool finite, bool energy)
+{
+  switch (t)
+  {
+  case CellType::tetrahedron4:
+    return pick<4, 1>(finite, energy);
+  case CellType::wedge6:
+    return pick<6, 2>(finite, energy);
+  default:
+    return pick<8, 8>(finite, energy);
+  }
+}
+
+double det3(const double m[3][3])
+{
+  return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+         m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+         m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+}
+
+/// Gradient H = du/dX at integration point q of element e of a group.
+void gradient(const Solid3D::Group& grp, std::int32_t e, int q, std::span<const double> u,
+              double H[3][3])
+{
+  const int npc = grp.npc;
+  const double* g = &grp.geom[(static_cast<std::size_t>(e) * grp.ngp + q) * (3 * npc + 1)];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+    {
+      double s = 0;
+      for (int a = 0; a < npc; ++a)
+        s += u[3 * static_cast<std::size_t>(grp.conn[e * npc + a]) + i] * g[j * npc + a];
+      H[i][j] = s;
+    }
+}
+
+} // namespace
+
+void Solid3D::build(std::span<const double> x, std::span<const std::int32_t> cells,
+                    std::span<const std::int32_t> offsets, std::span<const mesh::CellType> types,
+                    std::span<const std::int32_t> section_of_cell,
+                    std::span<const Section> sections, const std::string& source, bool finite,
+                    std::int32_t block_size)
+{
+  finite_ = finite;
+  num_cells_ = static_cast<std::int32_t>(types.size());
+  num_nodes_ = static_cast<std::int32_t>(x.size() / 3);
+  sections_.assign(sections.begin(), sections.end());
+  ctab_.clear();
+  for (std::size_t s = 0; s < sections_.size(); ++s)
+  {
+    const auto& C = sections_[s].C;
+    double cmax = 0;
+    for (double v : C)
+      cmax = std::max(cmax, std::abs(v));
+    for (int i : {0, 1, 2, 3})
+      for (int j : {4, 5})
+        if (std::abs(C[6 * i + j]) > 1e-12 * cmax || std::abs(C[6 * j + i]) > 1e-12 * cmax)
+          throw InputError(fmt::format("{}: section '{}': the 3D stiffness couples normal and "
+                                       "transverse shear strains (C[{}][{}] = {:.6g}); only "
+                                       "plies rotated about z are supported",
+                                       source, sections_[s].name, i, j, C[6 * i + j]));
+    if (!(cmax > 0))
+      throw InputError(
+          fmt::format("{}: section '{}' has no 3D stiffness", source, sections_[s].name));
+    ctab_.insert(ctab_.end(), {C[0], C[1], C[2], C[3], C[7], C[8], C[9], C[14], C[15], C[21], C[28],
+                               C[29], C[35]});
+  }
+  // Group the cells by type.
+  groups_.clear();
+  volume_.assign(num_cells_, 0.0);
+  for (const CellType t : {CellType::tetrahedron4, CellType::wedge6, CellType::hexahedron8})
+  {
+    Group grp;
+    grp.type = t;
+    const Reference& ref = reference_of(t);
+    grp.npc = ref.npc;
+    grp.ngp = ref.ngp;
+    for (std::int32_t c = 0; c < num_cells_; ++c)
+      if (types[c] == t)
+        grp.cell.push_back(c);
+    if (grp.cell.empty())
+      continue;
+    const int npc = grp.npc, ngp = grp.ngp, G = 3 * npc + 1;
+    grp.conn.resize(grp.cell.size() * npc);
+    grp.section.resize(grp.cell.size());
+    grp.geom.resize(grp.cell.size() * ngp * G);
+    for (std::size_t e = 0; e < grp.cell.size(); ++e)
+    {
+      const std::int32_t c = grp.cell[e];
+      if (offsets[c + 1] - offsets[c] != npc)
+        throw InputError(fmt::format("{}: cell {} ({}) has {} nodes", source, c,
+                                     mesh::cell_type_name(t), offsets[c + 1] - offsets[c]));
+      const std::int32_t s = section_of_cell[c];
+      if (s < 0 || s >= static_cast<std::int32_t>(sections_.size()))
+        throw InputError(fmt::format("{}: element {} has no section", source, c));
+      grp.section[e] = s;
+      double X[8][3];
+      for (int a = 0; a < npc; ++a)
+      {
+        grp.conn[e * npc + a] = cells[offsets[c] + a];
+        for (int d = 0; d < 3; ++d)
+          X[a][d] = x[3 * static_cast<std::size_t>(cells[offsets[c] + a]) + d];
+      }
+      for (int q = 0; q < ngp; ++q)
+      {
+        // J_ij = dx_i / dxi_j
+        double J[3][3] = {};
+        for (int a = 0; a < npc; ++a)
+          for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j)
+              J[i][j] += X[a][i] * ref.dN[q][3 * a + j];
+        const double det = det3(J);
+        double scale = 0;
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j)
+            scale = std::max(scale, std::abs(J[i][j]));
+        if (!(det > 1e-12 * scale * scale * scale))
+        {
+          double cx[3] = {0, 0, 0};
+          for (int a = 0; a < npc; ++a)
+            for (int d = 0; d < 3; ++d)
+              cx[d] += X[a][d] / npc;
+          throw InputError(fmt::format(
+              "{}: element {} ({}, centroid ({:.6g}, {:.6g}, {:.6g})) is inverted or degenerate: "
+              "Jacobian determinant {:.6g} at integration point {}",
+              source, c, mesh::cell_type_name(t), cx[0], cx[1], cx[2], det, q));
+        }
+        // inv(J)
+        double Ji[3][3];
+        Ji[0][0] = (J[1][1] * J[2][2] - J[1][2] * J[2][1]) / det;
+        Ji[0][1] = (J[0][2] * J[2][1] - J[0][1] * J[2][2]) / det;
+        Ji[0][2] = (J[0][1] * J[1][2] - J[0][2] * J[1][1]) / det;
+        Ji[1][0] = (J[1][2] * J[2][0] - J[1][0] * J[2][2]) / det;
+        Ji[1][1] = (J[0][0] * J[2][2] - J[0][2] * J[2][0]) / det;
+        Ji[1][2] = (J[0][2] * J[1][0] - J[0][0] * J[1][2]) / det;
+        Ji[2][0] = (J[1][0] * J[2][1] - J[1][1] * J[2][0]) / det;
+        Ji[2][1] = (J[0][1] * J[2][0] - J[0][0] * J[2][1]) / det;
+        Ji[2][2] = (J[0][0] * J[1][1] - J[0][1] * J[1][0]) / det;
+        double* g = &grp.geom[(e * ngp + q) * G];
+        for (int a = 0; a < npc; ++a)
+          for (int j = 0; j < 3; ++j)
+          {
+            // dN/dx_j = sum_k dN/dxi_k dxi_k/dx_j
+            double dn = 0;
+            for (int k = 0; k < 3; ++k)
+              dn += ref.dN[q][3 * a + k] * Ji[k][j];
+            g[j * npc + a] = dn;
+          }
+        g[3 * npc] = ref.w[q] * det;
+        volume_[c] += ref.w[q] * det;
+      }
+    }
+    grp.schedule = make_block_schedule(grp.conn, npc, num_nodes_, block_size);
+    groups_.push_back(std::move(grp));
+  }
+  std::int32_t counted = 0;
+  for (const auto& g : groups_)
+    counted += static_cast<std::int32_t>(g.cell.size());
+  if (counted != num_cells_)
+    throw InputError(fmt::format("{}: {} cells are not 3D cells (tetrahedra, wedges, hexahedra)",
+                                 source, num_cells_ - counted));
+}
+
+void Solid3D::add_internal_forces(std::span<const double> u, std::span<double> f, bool energy,
+                                  std::span<double> energy_slot, std::span<double>) const
+{
+  double e_local = 0;
+  for (const auto& grp : groups_)
+  {
+    const Kernel k = kernel_for(grp.type, finite_, energy);
+    const auto ne = static_cast<std::int32_t>(grp.cell.size());
+    const std::int32_t bs = grp.schedule.block_size;
+    const int ncol = grp.schedule.num_colours();
+    for (int c = 0; c < ncol; ++c)
+    {
+      const std::int32_t b0 = grp.schedule.colour_offsets[c],
+                         b1 = grp.schedule.colour_offsets[c + 1];
+#pragma omp for schedule(static)
+      for (std::int32_t i = b0; i < b1; ++i)
+      {
+        const std::int32_t blk = grp.schedule.blocks[i];
+        const std::int32_t e0 = blk * bs, e1 = std::min(ne, e0 + bs);
+        e_local += k(e0, e1, grp.conn.data(), grp.geom.data(), grp.section.data(), ctab_.data(),
+                     u.data(), f.data());
+      }
+    }
+  }
+  if (energy)
+    energy_slot[omp_get_thread_num()] += e_local;
+}
+
+double Solid3D::strain_energy(std::span<const double> u) const
+{
+  std::vector<double> f(u.size(), 0.0);
+  double e = 0;
+  add_internal_forces(u, f, true, std::span<double>(&e, 1), {});
+  return e;
+}
+
+void Solid3D::add_lumped_mass(std::span<double> node_mass) const
+{
+  for (const auto& grp : groups_)
+  {
+    const Reference& ref = reference_of(grp.type);
+    const int npc = grp.npc, ngp = grp.ngp, G = 3 * npc + 1;
+    for (std::size_t e = 0; e < grp.cell.size(); ++e)
+    {
+      const double rho = sections_[grp.section[e]].rho;
+      for (int q = 0; q < ngp; ++q)
+      {
+        const double w = grp.geom[(e * ngp + q) * G + 3 * npc];
+        for (int a = 0; a < npc; ++a)
+          node_mass[grp.conn[e * npc + a]] += rho * w * ref.N[q][a];
+      }
+    }
+  }
+}
+
+void Solid3D::element_stiffness(std::int32_t c, std::vector<double>& k,
+                                std::vector<std::int32_t>& nodes) const
+{
+  for (const auto& grp : groups_)
+  {
+    auto it = std::lower_bound(grp.cell.begin(), grp.cell.end(), c);
+    if (it == grp.cell.end() || *it != c)
+      continue;
+    const auto e = static_cast<std::size_t>(it - grp.cell.begin());
+    const int npc = grp.npc, ngp = grp.ngp, G = 3 * npc + 1, nd = 3 * npc;
+    nodes.assign(grp.conn.begin() + e * npc, grp.conn.begin() + (e + 1) * npc);
+    k.assign(static_cast<std::size_t>(nd) * nd, 0.0);
+    const double* ct = &ctab_[13 * grp.section[e]];
+    for (int q = 0; q < ngp; ++q)
+    {
+      const double* g = &grp.geom[(e * ngp + q) * G];
+      const double w = g[3 * npc];
+      // B (6 x nd) in Voigt order with engineering shear.
+      std::vector<double> B(6 * nd, 0.0);
+      for (int a = 0; a < npc; ++a)
+      {
+        const double gx = g[a], gy = g[npc + a], gz = g[2 * npc + a];
+        B[0 * nd + 3 * a] = gx;
+        B[1 * nd + 3 * a + 1] = gy;
+        B[2 * nd + 3 * a + 2] = gz;
+        B[3 * nd + 3 * a] = gy;
+        B[3 * nd + 3 * a + 1] = gx;
+        B[4 * nd + 3 * a + 1] = gz;
+        B[4 * nd + 3 * a + 2] = gy;
+        B[5 * nd + 3 * a] = gz;
+        B[5 * nd + 3 * a + 2] = gx;
+      }
+      for (int col = 0; col < nd; ++col)
+      {
+        double e6[6], s6[6];
+        for (int r = 0; r < 6; ++r)
+          e6[r] = B[r * nd + col];
+        stress_from(ct, e6, s6);
+        for (int row = 0; row < nd; ++row)
+        {
+          double v = 0;
+          for (int r = 0; r < 6; ++r)
+            v += B[r * nd + row] * s6[r];
+          k[static_cast<std::size_t>(row) * nd + col] += w * v;
+        }
+      }
+    }
+    return;
+  }
+  throw std::out_of_range(fmt::format("element_stiffness: no cell {}", c));
+}
+
+StableStep Solid3D::stable_time_step(std::span<const double> x) const
+{
+  StableStep best;
+  best.dt = std::numeric_limits<double>::infinity();
+  std::vector<double> speed(sections_.size());
+  for (std::size_t s = 0; s < sections_.size(); ++s)
+    speed[s] = material::max_wave_speed_3d(sections_[s].C, sections_[s].rho);
+  std::vector<double> k;
+  std::vector<std::int32_t> nodes;
+  for (const auto& grp : groups_)
+  {
+    const Reference& ref = reference_of(grp.type);
+    const int npc = grp.npc, ngp = grp.ngp, G = 3 * npc + 1, nd = 3 * npc;
+    Eigen::MatrixXd A(nd, nd);
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(nd);
+    for (std::size_t e = 0; e < grp.cell.size(); ++e)
+    {
+      const std::int32_t c = grp.cell[e];
+      element_stiffness(c, k, nodes);
+      const double rho = sections_[grp.section[e]].rho;
+      double m[8] = {};
+      for (int q = 0; q < ngp; ++q)
+        for (int a = 0; a < npc; ++a)
+          m[a] += rho * grp.geom[(e * ngp + q) * G + 3 * npc] * ref.N[q][a];
+      for (int i = 0; i < nd; ++i)
+        for (int j = 0; j < nd; ++j)
+          A(i, j) = k[static_cast<std::size_t>(i) * nd + j] / std::sqrt(m[i / 3] * m[j / 3]);
+      eig.compute(A, Eigen::EigenvaluesOnly);
+      const double lmax = eig.eigenvalues().maxCoeff();
+      const double dt = 2.0 / std::sqrt(lmax);
+      if (dt < best.dt)
+      {
+        best.dt = dt;
+        best.cell = c;
+        best.wave_speed = speed[grp.section[e]];
+      }
+    }
+  }
+  best.length = best.dt * best.wave_speed;
+  // The height of the critical element: its volume over its largest face
+  // (the faces' areas from the node positions; quadrilaterals by their
+  // diagonals' cross product).
+  if (best.cell >= 0)
+  {
+    for (const auto& grp : groups_)
+    {
+      auto it = std::lower_bound(grp.cell.begin(), grp.cell.end(), best.cell);
+      if (it == grp.cell.end() || *it != best.cell)
+        continue;
+      const auto e = static_cast<std::size_t>(it - grp.cell.begin());
+      const std::int32_t* n = &grp.conn[e * grp.npc];
+      auto P = [&](int a, int d) { return x[3 * static_cast<std::size_t>(n[a]) + d]; };
+      auto area = [&](int a, int b, int c, int d)
+      {
+        // d < 0: triangle a b c; else quadrilateral a b c d
+        double p[3], q[3];
+        for (int i = 0; i < 3; ++i)
+        {
+          p[i] = P(c, i) - P(a, i);
+          q[i] = (d < 0 ? P(b, i) - P(a, i) : P(d, i) - P(b, i));
+        }
+        const double cx = p[1] * q[2] - p[2] * q[1], cy = p[2] * q[0] - p[0] * q[2],
+                     cz = p[0] * q[1] - p[1] * q[0];
+        return 0.5 * std::sqrt(cx * cx + cy * cy + cz * cz);
+      };
+      double amax = 0;
+      if (grp.type == CellType::tetrahedron4)
+        amax =
+            std::max({area(0, 1, 2, -1), area(0, 1, 3, -1), area(1, 2, 3, -1), area(0, 2, 3, -1)});
+      else if (grp.type == CellType::wedge6)
+        amax = std::max({area(0, 1, 2, -1), area(3, 4, 5, -1), area(0, 1, 4, 3), area(1, 2, 5, 4),
+                         area(2, 0, 3, 5)});
+      else
+        amax = std::max({area(0, 1, 2, 3), area(4, 5, 6, 7), area(0, 1, 5, 4), area(1, 2, 6, 5),
+                         area(2, 3, 7, 6), area(3, 0, 4, 7)});
+      best.min_altitude =
+          (grp.type == CellType::tetrahedron4 ? 3.0 : 1.0) * volume_[best.cell] / amax;
+    }
+  }
+  return best;
+}
+
+double Solid3D::min_jacobian(std::span<const double> u, std::int32_t* cell) const
+{
+  double jmin = std::numeric_limits<double>::infinity();
+  std::int32_t where = -1;
+  for (const auto& grp : groups_)
+    for (std::size_t e = 0; e < grp.cell.size(); ++e)
+      for (int q = 0; q < grp.ngp; ++q)
+      {
+        double H[3][3];
+        gradient(grp, static_cast<std::int32_t>(e), q, u, H);
+        for (int i = 0; i < 3; ++i)
+          H[i][i] += 1.0;
+        const double j = det3(H);
+        if (j < jmin)
+        {
+          jmin = j;
+          where = grp.cell[e];
+        }
+      }
+  if (cell)
+    *cell = where;
+  return jmin;
+}
+
+void Solid3D::strain_stress(std::span<const double> u, std::span<double> strain,
+                            std::span<double> stress) const
+{
+  for (const auto& grp : groups_)
+  {
+    const int npc = grp.npc, ngp = grp.ngp, G = 3 * npc + 1;
+    for (std::size_t e = 0; e < grp.cell.size(); ++e)
+    {
+      const std::int32_t c = grp.cell[e];
+      const double* ct = &ctab_[13 * grp.section[e]];
+      double es[6] = {}, ss[6] = {}, wsum = 0;
+      for (int q = 0; q < ngp; ++q)
+      {
+        double H[3][3];
+        gradient(grp, static_cast<std::int32_t>(e), q, u, H);
+        double E[3][3];
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j)
+          {
+            E[i][j] = 0.5 * (H[i][j] + H[j][i]);
+            if (finite_)
+              E[i][j] += 0.5 * (H[0][i] * H[0][j] + H[1][i] * H[1][j] + H[2][i] * H[2][j]);
+          }
+        const double ev[6] = {E[0][0], E[1][1], E[2][2], 2 * E[0][1], 2 * E[1][2], 2 * E[0][2]};
+        double S[6];
+        stress_from(ct, ev, S);
+        double sig[3][3] = {{S[0], S[3], S[5]}, {S[3], S[1], S[4]}, {S[5], S[4], S[2]}};
+        if (finite_)
+        {
+          // Cauchy: F S F^T / det F.
+          double F[3][3], FS[3][3], s2[3][3];
+          for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j)
+              F[i][j] = H[i][j] + (i == j ? 1.0 : 0.0);
+          const double J = det3(F);
+          for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j)
+              FS[i][j] = F[i][0] * sig[0][j] + F[i][1] * sig[1][j] + F[i][2] * sig[2][j];
+          for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j)
+              s2[i][j] = (FS[i][0] * F[j][0] + FS[i][1] * F[j][1] + FS[i][2] * F[j][2]) / J;
+          for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j)
+              sig[i][j] = s2[i][j];
+        }
+        const double w = grp.geom[(e * ngp + q) * G + 3 * npc];
+        wsum += w;
+        const double ec[6] = {E[0][0], E[1][1], E[2][2], E[0][1], E[1][2], E[0][2]};
+        const double sc[6] = {sig[0][0], sig[1][1], sig[2][2], sig[0][1], sig[1][2], sig[0][2]};
+        for (int k = 0; k < 6; ++k)
+        {
+          es[k] += w * ec[k];
+          ss[k] += w * sc[k];
+        }
+      }
+      for (int k = 0; k < 6; ++k)
+      {
+        strain[6 * static_cast<std::size_t>(c) + k] = es[k] / wsum;
+        stress[6 * static_cast<std::size_t>(c) + k] = ss[k] / wsum;
+      }
+    }
+  }
+}
+
+std::size_t Solid3D::memory_bytes() const
+{
+  std::size_t b = ctab_.capacity() * sizeof(double) + volume_.capacity() * sizeof(double);
+  for (const auto& g : groups_)
+    b += (g.cell.capacity() + g.conn.capacity() + g.section.capacity()) * sizeof(std::int32_t) +
+         g.geom.capacity() * sizeof(double) + g.schedule.memory_bytes();
+  return b;
+}
+
+} // namespace fdem::element

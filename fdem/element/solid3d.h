@@ -1,0 +1,116 @@
+#pragma once
+/// The set of 3D solid elements of a model: linear tetrahedra, wedges
+/// (pentahedra) and hexahedra, mixed in one mesh, with precomputed geometry
+/// in flat arrays and one data-oriented kernel per cell type.
+///
+/// Integration (docs/design.md, "3D elements"):
+/// - tetrahedron4: one point (exact: constant strain);
+/// - wedge6: two points, at the triangle's centroid and zeta = +-1/sqrt(3)
+///   through the thickness (the rule of Abaqus' C3D6). The through-thickness
+///   variation of the in-plane strains (ply bending) is integrated exactly
+///   for a right prism; the transverse shear is sampled at the centroid, so
+///   a wedge does not lock in bending. Its one zero-energy mode (a relative
+///   twist of its two triangles about their centroid axis) cannot propagate
+///   between elements that share an edge: a mesh has only the six rigid
+///   body modes (tested by counting the zero eigenvalues of an assembled
+///   stiffness);
+/// - hexahedron8: 2x2x2 Gauss (full integration; stiff in bending with one
+///   element through the thickness: meant for the FE remainder).
+/// No hourglass control is needed by any of them.
+///
+/// Kinematics as in 2D: "finite" is total Lagrangian (St. Venant-Kirchhoff,
+/// S = C E with E the Green-Lagrange strain, forces from P = F S), exact for
+/// large rotations; "small" is linear elasticity. The stiffness of every
+/// section is orthotropic with the ply angle about the z axis (the laminate
+/// normal): its Voigt form has no coupling between [xx, yy, zz, xy] and
+/// [yz, xz], which the kernel uses.
+
+#include "element/block_schedule.h"
+#include "element/element_set.h"
+#include "element/tri3_plane_stress.h"
+#include "mesh/mesh.h"
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace fdem::element
+{
+
+class Solid3D final : public ElementSet
+{
+public:
+  static constexpr std::int32_t default_block_size = 256;
+
+  /// Precompute shape-function gradients and weights at the integration
+  /// points. Cell c has type types[c] and nodes cells[offsets[c] ..
+  /// offsets[c + 1]). Throws InputError for an element with a
+  /// non-positive Jacobian at an integration point (naming the cell, its
+  /// centroid and the Jacobian), a cell type that is not 3D, or a section
+  /// stiffness not of the orthotropic-about-z form.
+  void build(std::span<const double> x, std::span<const std::int32_t> cells,
+             std::span<const std::int32_t> offsets, std::span<const mesh::CellType> types,
+             std::span<const std::int32_t> section_of_cell, std::span<const Section> sections,
+             const std::string& source, bool finite = true,
+             std::int32_t block_size = default_block_size);
+  bool finite() const { return finite_; }
+
+  int dim() const override { return 3; }
+  std::int32_t size() const override { return num_cells_; }
+  std::int32_t num_nodes() const { return num_nodes_; }
+  const std::vector<Section>& sections() const { return sections_; }
+  /// Volume of cell c (sum of the integration weights).
+  double volume(std::int32_t c) const { return volume_[c]; }
+
+  void add_internal_forces(std::span<const double> u, std::span<double> f, bool energy,
+                           std::span<double> energy_slot,
+                           std::span<double> dissipation_slot = {}) const override;
+  /// Row-sum lumping with the element's own rule: node a gets
+  /// rho sum_q w_q N_a(xi_q) (rho V / n for undistorted elements).
+  void add_lumped_mass(std::span<double> node_mass) const override;
+  /// dt_e = 2 / sqrt(lambda_max(M_e^-1 K_e)) per element, the eigenvalue of
+  /// the element's small-strain stiffness and lumped mass computed exactly
+  /// (a symmetric 12, 18 or 24 square eigenproblem): the global limit is at
+  /// least the smallest of these.
+  StableStep stable_time_step(std::span<const double> x) const override;
+  double strain_energy(std::span<const double> u) const override;
+  double min_jacobian(std::span<const double> u, std::int32_t* cell = nullptr) const override;
+  /// Green-Lagrange (finite) or small strain, tensor components xx, yy, zz,
+  /// xy, yz, xz, and the Cauchy stress in the same order, per cell (the
+  /// weighted mean over its integration points).
+  void strain_stress(std::span<const double> u, std::span<double> strain,
+                     std::span<double> stress) const;
+  /// Element stiffness (small strain) of cell c, (3n)^2 row-major with dofs
+  /// node-major (x, y, z of node 0, then node 1, ...), and its nodes.
+  void element_stiffness(std::int32_t c, std::vector<double>& k,
+                         std::vector<std::int32_t>& nodes) const;
+  std::size_t memory_bytes() const override;
+
+  /// One cell type's elements: their cells, connectivity, geometry.
+  struct Group
+  {
+    mesh::CellType type = mesh::CellType::wedge6;
+    int npc = 0, ngp = 0;
+    std::vector<std::int32_t> cell;    ///< global cell of each element
+    std::vector<std::int32_t> conn;    ///< npc per element
+    std::vector<std::int32_t> section; ///< per element
+    /// Per element and integration point: dN/dx (npc), dN/dy (npc), dN/dz
+    /// (npc), then the weight w detJ: 3 npc + 1 doubles.
+    std::vector<double> geom;
+    BlockSchedule schedule;
+  };
+  const std::vector<Group>& groups() const { return groups_; }
+
+private:
+  std::int32_t num_cells_ = 0, num_nodes_ = 0;
+  bool finite_ = true;
+  std::vector<Section> sections_;
+  /// 13 per section: the [xx, yy, zz, xy] block (upper triangle, 10) and the
+  /// [yz, xz] block (3).
+  std::vector<double> ctab_;
+  std::vector<Group> groups_;
+  std::vector<double> volume_; ///< per cell
+};
+
+} // namespace fdem::element
