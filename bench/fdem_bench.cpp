@@ -1693,6 +1693,83 @@ BENCHMARK(BM_step_after_cracks)
     ->Unit(benchmark::kMicrosecond);
 
 // ---------------------------------------------------------------------------
+// 3D: a plate of solid elements
+
+/// A 100 x 100 x 2 mm T300 plate of 160 x 160 x 2 hexahedra: as 102,400
+/// wedges (two plies of one layer, the ply mesh of the paper), 51,200
+/// hexahedra or 307,200 tetrahedra. Clamped on x = 0, set moving with a
+/// bending velocity field.
+std::unique_ptr<model::Model> make_plate_3d(mesh::CellType type, double angle_deg, bool finite)
+{
+  auto m = std::make_unique<model::Model>();
+  m->file = "fdem-bench";
+  m->finite_strain = finite;
+  m->mesh = mesh::make_box(100.0, 100.0, 2.0, 160, 160, 2, type);
+  mesh::reorder_for_locality(m->mesh);
+  const auto mat = t300();
+  element::Section sec;
+  sec.name = "T300";
+  sec.C = material::rotate_about_z(material::stiffness_3d(mat), angle_deg);
+  sec.rho = mat.rho;
+  sec.thickness = 1.0;
+  m->sections = {sec};
+  m->section_of_cell.assign(static_cast<std::size_t>(m->mesh.num_cells()), 0);
+  m->functions = {model::TimeFunction{}};
+  const std::int32_t nn = m->mesh.num_nodes();
+  m->initial_velocity.resize(3 * static_cast<std::size_t>(nn));
+  for (std::int32_t n = 0; n < nn; ++n)
+  {
+    const double xr = m->mesh.x[3 * n] / 100.0;
+    m->initial_velocity[3 * n + 2] = -1000.0 * std::sin(0.5 * std::numbers::pi * xr);
+    if (m->mesh.x[3 * n] < 1e-9)
+      for (int d = 0; d < 3; ++d)
+        m->constraints.push_back({3 * n + d, model::ConstraintKind::fixed, 0.0, 0, "left"});
+  }
+  m->time.end = 1.0;
+  return m;
+}
+
+/// Args: cell type (1 tetrahedron4, 2 wedge6, 3 hexahedron8), finite (0/1),
+/// OpenMP threads. The elastic step of a 3D plate: element-updates per
+/// second and bytes per element (solver arrays) and the time to build the
+/// solver (the exact element stable step is most of it).
+void BM_solid_step(benchmark::State& state)
+{
+  const auto type = static_cast<mesh::CellType>(state.range(0));
+  const bool finite = state.range(1) != 0;
+  const auto threads = static_cast<int>(state.range(2));
+  const auto model = make_plate_3d(type, 30.0, finite);
+  const double rss1 = rss_bytes();
+  const auto t0 = std::chrono::steady_clock::now();
+  solver::ExplicitSolver s(*model, threads);
+  const double setup = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double rss2 = rss_bytes();
+  for (int i = 0; i < warmup_steps; ++i)
+    s.step();
+  const auto ne = static_cast<std::int64_t>(model->mesh.num_cells());
+  timed_steps(state, ne, [&s] { s.step(); });
+  const double err = s.energies().error();
+  if (!std::isfinite(err) || err > 0.05)
+    state.SkipWithError(("energy audit error " + std::to_string(err)).c_str());
+  const auto nd = static_cast<double>(ne);
+  state.counters["cells"] = nd;
+  state.counters["B/elem"] = static_cast<double>(s.memory_bytes()) / nd;
+  state.counters["RSS_B/elem"] = (rss2 - rss1) / nd;
+  state.counters["setup_s"] = setup;
+  state.counters["energy_err"] = err;
+}
+BENCHMARK(BM_solid_step)
+    ->ArgNames({"type", "finite", "omp"})
+    ->Args({2, 0, 1})
+    ->Args({2, 1, 1})
+    ->Args({2, 0, 2})
+    ->Args({2, 1, 2})
+    ->Args({3, 0, 1})
+    ->Args({1, 0, 1})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+// ---------------------------------------------------------------------------
 // The plastic return on its own (Hoffman, plane stress, softening)
 
 /// 4096 material points of a T300 ply, each 0.1% to 2% beyond its softened

@@ -112,11 +112,14 @@ RunSummary run(const model::Model& model, const RunOptions& options)
   io::AtomicTextFile energy(options.out_dir / "energy.csv");
   {
     std::string h = "step,time";
+    const bool three_d = solver.dim() == 3;
     for (const auto& p : model.probes)
-      for (const char* q : {"ux", "uy", "vx", "vy", "ax", "ay"})
-        h += fmt::format(",{}.{}", p.name, q);
+      for (const char* q : {"u", "v", "a"})
+        for (int d = 0; d < solver.dim(); ++d)
+          h += fmt::format(",{}.{}{}", p.name, q, "xyz"[d]);
     for (const auto& g : model.reaction_groups)
-      h += fmt::format(",R.{0}.x,R.{0}.y", csv_name(g));
+      h += three_d ? fmt::format(",R.{0}.x,R.{0}.y,R.{0}.z", csv_name(g))
+                   : fmt::format(",R.{0}.x,R.{0}.y", csv_name(g));
     if (solver.forms_cracks())
       h += ",fragments,cracks";
     history.write(h + "\n");
@@ -158,18 +161,33 @@ RunSummary run(const model::Model& model, const RunOptions& options)
       return false;
     if (solver.mesh_version() != mesh_version)
     {
-      mesh_id = xdmf.write_mesh(solver.coordinates(), solver.elements().connectivity(),
-                                solver.elements().section_of_cell());
+      mesh_id =
+          solver.dim() == 2
+              ? xdmf.write_mesh(solver.coordinates(), solver.elements().connectivity(),
+                                solver.elements().section_of_cell())
+              : xdmf.write_mesh(solver.coordinates(), 3, solver.cells(), solver.cell_offsets(),
+                                solver.cell_types(), solver.cell_section());
       mesh_version = solver.mesh_version();
     }
     xdmf.begin_frame(solver.station_time(), solver.station_step(), mesh_id);
     if (want_u)
-      xdmf.node_vector("displacement", u_n);
+      xdmf.node_vector("displacement", u_n, solver.dim());
     if (want_v)
-      xdmf.node_vector("velocity", v_n);
-    if (want_s || want_e)
+      xdmf.node_vector("velocity", v_n, solver.dim());
+    if ((want_s || want_e) && solver.dim() == 3)
     {
-      const auto nc = static_cast<std::size_t>(solver.elements().size());
+      const auto nc = static_cast<std::size_t>(solver.element_set().size());
+      eps.resize(6 * nc);
+      sig.resize(6 * nc);
+      solver.solids().strain_stress(u_n, eps, sig);
+      if (want_s)
+        xdmf.cell_tensor6("stress", sig);
+      if (want_e)
+        xdmf.cell_tensor6("strain", eps);
+    }
+    else if (want_s || want_e)
+    {
+      const auto nc = static_cast<std::size_t>(solver.element_set().size());
       eps.resize(3 * nc);
       sig.resize(3 * nc);
       solver.elements().strain_stress(u_n, eps, sig);
@@ -182,7 +200,7 @@ RunSummary run(const model::Model& model, const RunOptions& options)
     {
       // The intra-ply failure state per cell.
       const auto& st = solver.elements().failure_state();
-      const auto nc = static_cast<std::size_t>(solver.elements().size());
+      const auto nc = static_cast<std::size_t>(solver.element_set().size());
       cell_a.assign(nc, 0.0);
       cell_b.assign(nc, 0.0);
       cell_c.assign(nc, 0.0);
@@ -248,25 +266,28 @@ RunSummary run(const model::Model& model, const RunOptions& options)
     energy.write(erow + "\n");
     std::string row = fmt::format("{},{:.12g}", solver.station_step(), solver.station_time());
     const auto a = solver.acceleration();
+    const int gd = solver.dim();
     for (const auto& p : model.probes)
     {
-      const std::size_t i = 2 * static_cast<std::size_t>(solver.current_node(p.node));
-      row += fmt::format(",{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g}",
-                         solver.displacement_at_station(i), solver.displacement_at_station(i + 1),
-                         solver.velocity_at_station(i), solver.velocity_at_station(i + 1), a[i],
-                         a[i + 1]);
+      const std::size_t i = gd * static_cast<std::size_t>(solver.current_node(p.node));
+      for (int d = 0; d < gd; ++d)
+        row += fmt::format(",{:.12g}", solver.displacement_at_station(i + d));
+      for (int d = 0; d < gd; ++d)
+        row += fmt::format(",{:.12g}", solver.velocity_at_station(i + d));
+      for (int d = 0; d < gd; ++d)
+        row += fmt::format(",{:.12g}", a[i + d]);
     }
     if (!model.reaction_groups.empty())
     {
       // Force the supports apply, summed per group (at the station t_n).
-      reaction_sum.assign(2 * model.reaction_groups.size(), 0.0);
+      reaction_sum.assign(gd * model.reaction_groups.size(), 0.0);
       // The solver's constraints: the model's and those of node copies
       // made by cracks.
       const auto r = solver.reactions();
       const auto& cons = solver.constraints();
       for (std::size_t i = 0; i < cons.size(); ++i)
         if (const auto g = cons[i].reaction_group; g >= 0)
-          reaction_sum[2 * static_cast<std::size_t>(g) + cons[i].dof % 2] += r[i];
+          reaction_sum[gd * static_cast<std::size_t>(g) + cons[i].dof % gd] += r[i];
       for (const double f : reaction_sum)
         row += fmt::format(",{:.12g}", f);
     }
@@ -386,8 +407,9 @@ RunSummary run(const model::Model& model, const RunOptions& options)
   sum.wall_time = elapsed();
   sum.final_energy_error = solver.energies().error();
   sum.element_updates_per_second =
-      sum.wall_time > 0 ? static_cast<double>(sum.steps) * solver.elements().size() / sum.wall_time
-                        : 0;
+      sum.wall_time > 0
+          ? static_cast<double>(sum.steps) * solver.element_set().size() / sum.wall_time
+          : 0;
   nlohmann::json j;
   j["version"] = fdem::version;
   j["model"] = model.file;
@@ -406,7 +428,7 @@ RunSummary run(const model::Model& model, const RunOptions& options)
   j["stable_dt"] = sum.stable_dt;
   j["dt"] = sum.dt;
   j["nodes"] = solver.num_nodes();
-  j["elements"] = solver.elements().size();
+  j["elements"] = solver.element_set().size();
   j["threads"] = solver.threads();
   j["frames"] = sum.frames;
   j["history_rows"] = sum.history_rows;
@@ -433,7 +455,7 @@ RunSummary run(const model::Model& model, const RunOptions& options)
                      {"detached", c.detached},
                      {"opened", c.opened},
                      {"separated_nodes", c.separated_nodes},
-                     {"min_jacobian", solver.elements().min_jacobian(solver.displacement())}};
+                     {"min_jacobian", solver.element_set().min_jacobian(solver.displacement())}};
   }
   io::write_file_atomic(options.out_dir / "run.json", j.dump(2) + "\n");
   return sum;

@@ -47,8 +47,8 @@ struct Probe
 {
   std::string name;
   std::int32_t node = 0;
-  double x = 0, y = 0; ///< requested position
-  double distance = 0; ///< from the requested position to the node
+  double x = 0, y = 0, z = 0; ///< requested position (z = 0 in 2D)
+  double distance = 0;        ///< from the requested position to the node
 };
 
 struct TimeSettings
@@ -99,9 +99,9 @@ struct Model
   std::vector<DofLoad> loads;
   std::vector<DofConstraint> constraints;
   /// Physical groups of the [[boundary]] entries: history.csv records the
-  /// summed reaction of each (R.<group>.x, R.<group>.y).
+  /// summed reaction of each (R.<group>.x, R.<group>.y, R.<group>.z in 3D).
   std::vector<std::string> reaction_groups;
-  std::vector<double> initial_velocity; ///< 2 per node
+  std::vector<double> initial_velocity; ///< gdim per node
   std::vector<Probe> probes;
   TimeSettings time;
   OutputSettings output;

@@ -22,13 +22,36 @@ namespace
 
 using io::TableReader;
 
-int component_index(const TableReader& t, std::string_view key, const std::string& c)
+int component_index(const TableReader& t, std::string_view key, const std::string& c, int gd)
 {
   if (c == "x")
     return 0;
   if (c == "y")
     return 1;
-  t.fail(key, "components are \"x\" or \"y\"");
+  if (c == "z" && gd == 3)
+    return 2;
+  t.fail(key, gd == 3 ? "components are \"x\", \"y\" or \"z\""
+                      : "components are \"x\" or \"y\" (the mesh is 2D)");
+}
+
+const char* component_name(int k)
+{
+  return k == 0 ? "x" : k == 1 ? "y" : "z";
+}
+
+double distance(const mesh::Mesh& m, std::int32_t n, std::span<const double> at)
+{
+  double d2 = 0;
+  for (int d = 0; d < m.gdim; ++d)
+    d2 += (m.x[m.gdim * n + d] - at[d]) * (m.x[m.gdim * n + d] - at[d]);
+  return std::sqrt(d2);
+}
+
+std::string point_text(const mesh::Mesh& m, std::int32_t n)
+{
+  return m.gdim == 3
+             ? fmt::format("({:.6g}, {:.6g}, {:.6g})", m.x[3 * n], m.x[3 * n + 1], m.x[3 * n + 2])
+             : fmt::format("({:.6g}, {:.6g})", m.x[2 * n], m.x[2 * n + 1]);
 }
 
 /// The function named (or given inline) under `key`, as an index into
@@ -90,13 +113,13 @@ std::int32_t body_ref(const TableReader& t, std::string_view key, const Model& m
   t.fail(key, fmt::format("no body named '{}' (bodies: {})", name, known));
 }
 
-std::int32_t nearest_node(const mesh::Mesh& m, double x, double y, double& dist)
+std::int32_t nearest_node(const mesh::Mesh& m, std::span<const double> at, double& dist)
 {
   std::int32_t best = -1;
   double bd = std::numeric_limits<double>::max();
   for (std::int32_t n = 0; n < m.num_nodes(); ++n)
   {
-    const double d = std::hypot(m.x[2 * n] - x, m.x[2 * n + 1] - y);
+    const double d = distance(m, n, at);
     if (d < bd)
       bd = d, best = n;
   }
@@ -107,16 +130,21 @@ std::int32_t nearest_node(const mesh::Mesh& m, double x, double y, double& dist)
 /// Characteristic mesh size, for geometric tolerances.
 double mesh_extent(const mesh::Mesh& m)
 {
-  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  const int gd = m.gdim;
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
   for (std::int32_t n = 0; n < m.num_nodes(); ++n)
-    for (int d = 0; d < 2; ++d)
-      lo[d] = std::min(lo[d], m.x[2 * n + d]), hi[d] = std::max(hi[d], m.x[2 * n + d]);
-  return std::max(hi[0] - lo[0], hi[1] - lo[1]);
+    for (int d = 0; d < gd; ++d)
+      lo[d] = std::min(lo[d], m.x[gd * n + d]), hi[d] = std::max(hi[d], m.x[gd * n + d]);
+  double e = 0;
+  for (int d = 0; d < gd; ++d)
+    e = std::max(e, hi[d] - lo[d]);
+  return e;
 }
 
 class ConstraintSet
 {
 public:
+  explicit ConstraintSet(int gd) : gd_(gd) {}
   void add(const TableReader& t, DofConstraint c)
   {
     auto [it, inserted] = index_.try_emplace(c.dof, list_.size());
@@ -128,11 +156,12 @@ public:
     const DofConstraint& o = list_[it->second];
     if (o.kind != c.kind || o.value != c.value || o.function != c.function)
       t.fail_table(fmt::format("node {} component {} is constrained differently by {} and {}",
-                               c.dof / 2, c.dof % 2 == 0 ? "x" : "y", o.origin, c.origin));
+                               c.dof / gd_, component_name(c.dof % gd_), o.origin, c.origin));
   }
   std::vector<DofConstraint> take() { return std::move(list_); }
 
 private:
+  int gd_ = 2;
   std::map<std::int32_t, std::size_t> index_;
   std::vector<DofConstraint> list_;
 };
@@ -166,6 +195,7 @@ Model read_model(const std::filesystem::path& path)
     mesh::reorder_for_locality(model.mesh);
   }
   const std::int32_t nc = model.mesh.num_cells();
+  const int gd = model.mesh.gdim;
 
   // Materials: the library, then the model's own.
   material::MaterialLibrary lib = material::read_material_library(
@@ -215,8 +245,10 @@ Model read_model(const std::filesystem::path& path)
     for (const auto& p : parts)
     {
       const auto& g = group_ref(p, model);
-      if (g.dim != 2 || g.cells.empty())
-        p.fail("group", "a part must be a surface physical group with triangles");
+      if (g.dim != gd || g.cells.empty())
+        p.fail("group", gd == 3 ? "a part must be a volume physical group with cells (the mesh "
+                                  "is 3D)"
+                                : "a part must be a surface physical group with triangles");
       const std::string mname = p.string("material");
       auto it = lib.find(mname);
       if (it == lib.end())
@@ -229,9 +261,15 @@ Model read_model(const std::filesystem::path& path)
       element::Section s;
       s.name = g.name;
       s.rho = it->second.rho;
-      s.thickness = p.positive("thickness");
+      if (gd == 2)
+        s.thickness = p.positive("thickness");
+      else if (p.has("thickness"))
+        p.fail("thickness", "is for 2D meshes; a 3D part's thickness is that of its mesh");
+      else
+        s.thickness = 1.0;
       const double angle = p.number("angle", 0.0);
       s.Q = material::rotate(material::plane_stress_stiffness(it->second), angle);
+      s.C = material::rotate_about_z(material::stiffness_3d(it->second), angle);
       const std::string body = p.string("body", "continuum");
       if (body.empty())
         p.fail("body", "a body name must not be empty");
@@ -239,6 +277,8 @@ Model read_model(const std::filesystem::path& path)
       {
         // Intra-ply failure: the Hoffman criterion with fracture-energy
         // softening (paper section 6), from the material's strengths.
+        if (gd == 3)
+          f->fail_table("intra-ply failure is not yet available for 3D meshes");
         const std::string fm = f->string("model");
         if (fm != "hoffman")
           f->fail("model", "must be 'hoffman' (the only intra-ply failure model)");
@@ -289,9 +329,8 @@ Model read_model(const std::filesystem::path& path)
       if (owner[c] < 0)
       {
         const auto n = model.mesh.cell(c);
-        top.fail("parts", fmt::format("cell {} of {} (near ({:.6g}, {:.6g})) belongs to no part", c,
-                                      model.mesh.source, model.mesh.x[2 * n[0]],
-                                      model.mesh.x[2 * n[0] + 1]));
+        top.fail("parts", fmt::format("cell {} of {} (near {}) belongs to no part", c,
+                                      model.mesh.source, point_text(model.mesh, n[0])));
       }
   }
   auto assign_cells = [&]
@@ -316,7 +355,9 @@ Model read_model(const std::filesystem::path& path)
 
   // Boundary conditions
   const double tol = 1e-9 * mesh_extent(model.mesh);
-  ConstraintSet constraints;
+  ConstraintSet constraints(gd);
+  const std::vector<std::string> all_components =
+      gd == 3 ? std::vector<std::string>{"x", "y", "z"} : std::vector<std::string>{"x", "y"};
   const auto bcs = top.tables("boundary");
   for (std::size_t i = 0; i < bcs.size(); ++i)
   {
@@ -331,31 +372,31 @@ Model read_model(const std::filesystem::path& path)
     if (type == "fixed")
     {
       std::vector<std::string> comps =
-          b.has("components") ? b.strings("components") : std::vector<std::string>{"x", "y"};
+          b.has("components") ? b.strings("components") : all_components;
       for (const auto& c : comps)
       {
-        const int k = component_index(b, "components", c);
+        const int k = component_index(b, "components", c, gd);
         for (auto n : g.nodes)
-          constraints.add(b, {2 * n + k, ConstraintKind::fixed, 0.0, 0, origin, reaction_group});
+          constraints.add(b, {gd * n + k, ConstraintKind::fixed, 0.0, 0, origin, reaction_group});
       }
     }
     else if (type == "symmetry")
     {
-      // The symmetry line must be normal to a coordinate axis.
-      double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+      // The symmetry line (2D) or plane (3D) must be normal to a coordinate axis.
+      double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
       for (auto n : g.nodes)
-        for (int d = 0; d < 2; ++d)
-          lo[d] = std::min(lo[d], model.mesh.x[2 * n + d]),
-          hi[d] = std::max(hi[d], model.mesh.x[2 * n + d]);
+        for (int d = 0; d < gd; ++d)
+          lo[d] = std::min(lo[d], model.mesh.x[gd * n + d]),
+          hi[d] = std::max(hi[d], model.mesh.x[gd * n + d]);
       int k = -1;
-      if (hi[0] - lo[0] <= tol)
-        k = 0;
-      else if (hi[1] - lo[1] <= tol)
-        k = 1;
-      else
-        b.fail("group", "a symmetry group must lie on a line x = const or y = const");
+      for (int d = 0; d < gd && k < 0; ++d)
+        if (hi[d] - lo[d] <= tol)
+          k = d;
+      if (k < 0)
+        b.fail("group", gd == 3 ? "a symmetry group must lie on a plane x, y or z = const"
+                                : "a symmetry group must lie on a line x = const or y = const");
       for (auto n : g.nodes)
-        constraints.add(b, {2 * n + k, ConstraintKind::fixed, 0.0, 0, origin, reaction_group});
+        constraints.add(b, {gd * n + k, ConstraintKind::fixed, 0.0, 0, origin, reaction_group});
     }
     else if (type == "velocity" || type == "displacement")
     {
@@ -363,17 +404,21 @@ Model read_model(const std::filesystem::path& path)
           type == "velocity" ? ConstraintKind::velocity : ConstraintKind::displacement;
       const std::int32_t fn = function_ref(b, named);
       bool any = false;
-      for (const char* c : {"x", "y"})
-        if (b.has(c))
-        {
-          any = true;
-          const double v = b.number(c);
-          const int k = c[0] == 'x' ? 0 : 1;
-          for (auto n : g.nodes)
-            constraints.add(b, {2 * n + k, kind, v, fn, origin, reaction_group});
-        }
+      for (int k = 0; k < 3; ++k)
+      {
+        const char* c = component_name(k);
+        if (!b.has(c))
+          continue;
+        if (k >= gd)
+          b.fail(c, "the mesh is 2D");
+        any = true;
+        const double v = b.number(c);
+        for (auto n : g.nodes)
+          constraints.add(b, {gd * n + k, kind, v, fn, origin, reaction_group});
+      }
       if (!any)
-        b.fail_table(fmt::format("a {} condition needs a value for x and/or y", type));
+        b.fail_table(fmt::format("a {} condition needs a value for {}", type,
+                                 gd == 3 ? "x, y and/or z" : "x and/or y"));
     }
     else
       b.fail("type", "must be \"fixed\", \"symmetry\", \"velocity\" or \"displacement\"");
@@ -391,24 +436,81 @@ Model read_model(const std::filesystem::path& path)
     const std::int32_t fn = function_ref(l, named);
     if (type == "point")
     {
-      const auto at = l.numbers("at", 2);
-      const auto force = l.numbers("force", 2);
+      const auto at = l.numbers("at", gd);
+      const auto force = l.numbers("force", gd);
       double dist = 0;
-      const std::int32_t n = nearest_node(model.mesh, at[0], at[1], dist);
-      for (int k = 0; k < 2; ++k)
+      const std::int32_t n = nearest_node(model.mesh, at, dist);
+      for (int k = 0; k < gd; ++k)
         if (force[k] != 0)
-          model.loads.push_back({2 * n + k, force[k], fn});
+          model.loads.push_back({gd * n + k, force[k], fn});
     }
     else if (type == "nodal")
     {
       const auto& g = group_ref(l, model);
-      const auto force = l.numbers("force", 2);
+      const auto force = l.numbers("force", gd);
       if (g.nodes.empty())
         l.fail("group", "the group has no nodes");
       for (auto n : g.nodes)
-        for (int k = 0; k < 2; ++k)
+        for (int k = 0; k < gd; ++k)
           if (force[k] != 0)
-            model.loads.push_back({2 * n + k, force[k], fn});
+            model.loads.push_back({gd * n + k, force[k], fn});
+    }
+    else if (type == "traction" && gd == 3)
+    {
+      const auto& g = group_ref(l, model);
+      if (g.facets.empty())
+        l.fail("group", "a traction needs a group of surfaces (faces)");
+      const auto tr = l.numbers("traction", 3);
+      // Consistent nodal forces f_a = t * integral of N_a over the face:
+      // a third of the area per node of a triangle; 2x2 Gauss on a
+      // bilinear quadrilateral.
+      std::map<std::int32_t, double> share;
+      const auto& X = model.mesh.x;
+      auto P = [&](std::int32_t n, int d) { return X[3 * static_cast<std::size_t>(n) + d]; };
+      for (std::size_t f = 0; f + 4 <= g.facets.size(); f += 4)
+      {
+        const std::int32_t* q = &g.facets[f];
+        if (q[3] < 0)
+        {
+          double e1[3], e2[3];
+          for (int d = 0; d < 3; ++d)
+            e1[d] = P(q[1], d) - P(q[0], d), e2[d] = P(q[2], d) - P(q[0], d);
+          const double cx = e1[1] * e2[2] - e1[2] * e2[1], cy = e1[2] * e2[0] - e1[0] * e2[2],
+                       cz = e1[0] * e2[1] - e1[1] * e2[0];
+          const double a = 0.5 * std::sqrt(cx * cx + cy * cy + cz * cz);
+          for (int k = 0; k < 3; ++k)
+            share[q[k]] += a / 3;
+        }
+        else
+        {
+          const double g1 = 1 / std::sqrt(3.0);
+          const double sx[4] = {-1, 1, 1, -1}, sy[4] = {-1, -1, 1, 1};
+          for (int gp = 0; gp < 4; ++gp)
+          {
+            const double xi = sx[gp] * g1, eta = sy[gp] * g1;
+            double dxi[3] = {0, 0, 0}, deta[3] = {0, 0, 0}, N[4];
+            for (int a = 0; a < 4; ++a)
+            {
+              N[a] = 0.25 * (1 + sx[a] * xi) * (1 + sy[a] * eta);
+              for (int d = 0; d < 3; ++d)
+              {
+                dxi[d] += 0.25 * sx[a] * (1 + sy[a] * eta) * P(q[a], d);
+                deta[d] += 0.25 * sy[a] * (1 + sx[a] * xi) * P(q[a], d);
+              }
+            }
+            const double cx = dxi[1] * deta[2] - dxi[2] * deta[1],
+                         cy = dxi[2] * deta[0] - dxi[0] * deta[2],
+                         cz = dxi[0] * deta[1] - dxi[1] * deta[0];
+            const double j = std::sqrt(cx * cx + cy * cy + cz * cz);
+            for (int a = 0; a < 4; ++a)
+              share[q[a]] += N[a] * j;
+          }
+        }
+      }
+      for (int k = 0; k < 3; ++k)
+        if (tr[k] != 0)
+          for (auto [n, a] : share)
+            model.loads.push_back({3 * n + k, a * tr[k], fn});
     }
     else if (type == "traction")
     {
@@ -456,10 +558,10 @@ Model read_model(const std::filesystem::path& path)
   }
 
   // Initial velocities
-  model.initial_velocity.assign(2 * static_cast<std::size_t>(nn), 0.0);
+  model.initial_velocity.assign(gd * static_cast<std::size_t>(nn), 0.0);
   for (const auto& iv : top.tables("initial_velocity"))
   {
-    const auto v = iv.numbers("velocity", 2);
+    const auto v = iv.numbers("velocity", gd);
     std::vector<std::int32_t> nodes;
     const std::string gname = iv.string("group", "all");
     if (gname == "all")
@@ -476,7 +578,7 @@ Model read_model(const std::filesystem::path& path)
     if (auto pr = iv.optional_table("profile"))
     {
       const std::string a = pr->string("along");
-      along = component_index(*pr, "along", a);
+      along = component_index(*pr, "along", a, gd);
       auto xs = pr->numbers("coordinate");
       auto fs = pr->numbers("factor");
       if (xs.size() != fs.size())
@@ -489,9 +591,9 @@ Model read_model(const std::filesystem::path& path)
     }
     for (auto n : nodes)
     {
-      const double s = along >= 0 ? profile(model.mesh.x[2 * n + along]) : 1.0;
-      model.initial_velocity[2 * n] = s * v[0];
-      model.initial_velocity[2 * n + 1] = s * v[1];
+      const double s = along >= 0 ? profile(model.mesh.x[gd * n + along]) : 1.0;
+      for (int d = 0; d < gd; ++d)
+        model.initial_velocity[gd * n + d] = s * v[d];
     }
     iv.finish();
   }
@@ -506,9 +608,10 @@ Model read_model(const std::filesystem::path& path)
     for (const auto& o : model.probes)
       if (o.name == pr.name)
         p.fail("name", "two probes have this name");
-    const auto at = p.numbers("at", 2);
+    const auto at = p.numbers("at", gd);
     pr.x = at[0];
     pr.y = at[1];
+    pr.z = gd == 3 ? at[2] : 0.0;
     if (p.has("body"))
     {
       // The nearest node of one body (nodes of different bodies can coincide,
@@ -523,7 +626,7 @@ Model read_model(const std::filesystem::path& path)
       for (std::int32_t n = 0; n < model.mesh.num_nodes(); ++n)
         if (in_body[n])
         {
-          const double d = std::hypot(model.mesh.x[2 * n] - at[0], model.mesh.x[2 * n + 1] - at[1]);
+          const double d = distance(model.mesh, n, at);
           if (d < best)
             best = d, pr.node = n;
         }
@@ -532,7 +635,7 @@ Model read_model(const std::filesystem::path& path)
     else
     {
       p.accept("body");
-      pr.node = nearest_node(model.mesh, at[0], at[1], pr.distance);
+      pr.node = nearest_node(model.mesh, at, pr.distance);
     }
     p.finish();
     model.probes.push_back(std::move(pr));
@@ -541,6 +644,8 @@ Model read_model(const std::filesystem::path& path)
   // Contact between bodies
   for (const auto& c : top.tables("contact"))
   {
+    if (gd == 3)
+      c.fail_table("contact is not yet available for 3D meshes");
     const auto names = c.strings("bodies");
     if (names.size() != 2)
       c.fail("bodies", "must name two bodies (the same twice for self-contact)");
@@ -586,6 +691,8 @@ Model read_model(const std::filesystem::path& path)
     for (std::size_t k = 0; k < ifs.size(); ++k)
     {
       const auto& t = ifs[k];
+      if (gd == 3)
+        t.fail_table("bonded interfaces are not yet available for 3D meshes");
       contact::InterfaceSpec sp;
       const auto names = t.strings("bodies");
       if (names.size() != 2 || names[0] == names[1])

@@ -27,15 +27,39 @@ double Energies::error() const
 ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
     : model_(model), threads_(std::max(1, threads))
 {
+  dim_ = model.mesh.gdim;
+  if (dim_ != 2 && dim_ != 3)
+    throw InputError(fmt::format("{}: the mesh has dimension {}", model.mesh.source, dim_));
+  if (dim_ == 2 && model.mesh.cell_type != mesh::CellType::triangle3)
+    throw InputError(fmt::format("{}: 2D meshes must be of 3-node triangles", model.mesh.source));
   x_ = model.mesh.x;
   cells_ = model.mesh.cells;
+  if (dim_ == 3)
+  {
+    cell_offsets_ = model.mesh.offsets();
+    cell_types_ = model.mesh.types();
+    active_ = &solids_;
+  }
   section_ = model.section_of_cell;
   body_ = model.body_of_cell;
   body_.resize(section_.size(), 0);
-  node_body_.assign(x_.size() / 2, 0);
-  for (std::size_t c = 0; c < body_.size(); ++c)
-    for (int k = 0; k < 3; ++k)
-      node_body_[cells_[3 * c + k]] = body_[c];
+  node_body_.assign(x_.size() / dim_, 0);
+  for (std::int32_t c = 0; c < model.mesh.num_cells(); ++c)
+    for (const std::int32_t n : model.mesh.cell(c))
+      node_body_[n] = body_[c];
+  if (dim_ == 3)
+  {
+    // Not yet in 3D: contact, bonds, failure (issue 5 brings them).
+    if (!model.contacts.empty() || !model.interfaces.empty())
+      throw InputError(fmt::format("{}: contact and bonded interfaces are not yet available for "
+                                   "3D meshes ({})",
+                                   model.file, model.mesh.source));
+    for (const auto& sec : model.sections)
+      if (sec.failure.enabled)
+        throw InputError(fmt::format("{}: parts.failure (section '{}') is not yet available for "
+                                     "3D meshes ({})",
+                                     model.file, sec.name, model.mesh.source));
+  }
   const std::size_t nd = x_.size();
   u_.assign(nd, 0.0);
   v_ = model.initial_velocity;
@@ -44,7 +68,7 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   f_.assign(nd, 0.0);
   loads_ = model.loads;
   load_prev_.assign(loads_.size(), 0.0);
-  node_of_model_.resize(x_.size() / 2);
+  node_of_model_.resize(x_.size() / dim_);
   std::iota(node_of_model_.begin(), node_of_model_.end(), 0);
   constraints_ = model.constraints;
   react_prev_.assign(constraints_.size(), 0.0);
@@ -57,8 +81,11 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   dt_user_ = model.time.dt;
   rebuild_mesh_data();
   cells_at_renumber_ = static_cast<std::int32_t>(section_.size());
-  fragments_ =
-      mesh::connected_components(cells_, static_cast<std::int32_t>(x_.size() / 2), fragment_);
+  if (dim_ == 2)
+    fragments_ =
+        mesh::connected_components(cells_, static_cast<std::int32_t>(x_.size() / 2), fragment_);
+  else
+    fragment_.assign(section_.size(), 0);
   // Bonds are found once, on the undeformed mesh; topology changes keep them.
   if (!model.interfaces.empty())
   {
@@ -110,20 +137,29 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
 
 void ExplicitSolver::rebuild_mesh_data()
 {
-  elements_.build(x_, cells_, section_, model_.sections, model_.mesh.source, model_.finite_strain);
-  const std::size_t nn = x_.size() / 2;
+  if (dim_ == 2)
+    elements_.build(x_, cells_, section_, model_.sections, model_.mesh.source,
+                    model_.finite_strain);
+  else
+    solids_.build(x_, cells_, cell_offsets_, cell_types_, section_, model_.sections,
+                  model_.mesh.source, model_.finite_strain);
+  const std::size_t nn = x_.size() / dim_;
   std::vector<double> m(nn, 0.0);
-  elements_.add_lumped_mass(m);
-  mass_.resize(2 * nn);
-  minv_.resize(2 * nn);
+  active_->add_lumped_mass(m);
+  mass_.resize(dim_ * nn);
+  minv_.resize(dim_ * nn);
   for (std::size_t n = 0; n < nn; ++n)
   {
     if (!(m[n] > 0))
-      throw InputError(fmt::format("{}: node {} at ({:.6g}, {:.6g}) has no mass (not part of any "
-                                   "element)",
-                                   model_.mesh.source, n, x_[2 * n], x_[2 * n + 1]));
-    mass_[2 * n] = mass_[2 * n + 1] = m[n];
-    minv_[2 * n] = minv_[2 * n + 1] = 1.0 / m[n];
+      throw InputError(
+          fmt::format("{}: node {} at ({:.6g}, {:.6g}{}) has no mass (not part of any element)",
+                      model_.mesh.source, n, x_[dim_ * n], x_[dim_ * n + 1],
+                      dim_ == 3 ? fmt::format(", {:.6g}", x_[3 * n + 2]) : std::string()));
+    for (int d = 0; d < dim_; ++d)
+    {
+      mass_[dim_ * n + d] = m[n];
+      minv_[dim_ * n + d] = 1.0 / m[n];
+    }
   }
   for (const auto& c : constraints_)
     minv_[c.dof] = 0.0;
@@ -154,15 +190,15 @@ void ExplicitSolver::rebuild_mesh_data()
 
 std::vector<double> ExplicitSolver::node_masses() const
 {
-  std::vector<double> m(mass_.size() / 2);
+  std::vector<double> m(mass_.size() / dim_);
   for (std::size_t n = 0; n < m.size(); ++n)
-    m[n] = mass_[2 * n];
+    m[n] = mass_[dim_ * n];
   return m;
 }
 
 void ExplicitSolver::update_stable_step()
 {
-  stable_ = elements_.stable_time_step(x_);
+  stable_ = active_->stable_time_step(x_);
   // Contact and bond springs stiffen the nodes: omega^2 = omega_e^2 + omega_c^2,
   // contact first, then the bonds.
   auto stiffen = [this](double w2)
@@ -219,7 +255,7 @@ void ExplicitSolver::step(double t_stop)
 #pragma omp parallel num_threads(threads_) if (threads_ > 1)
   {
     // Internal forces and the strain energy at u_n (per-thread slots).
-    elements_.add_internal_forces(u_, f_, true, s_strain, s_plastic);
+    active_->add_internal_forces(u_, f_, true, s_strain, s_plastic);
 
 #pragma omp single
     {
@@ -339,6 +375,8 @@ void ExplicitSolver::split_cell_at_centroid(std::int32_t c)
 {
   if (c < 0 || c >= static_cast<std::int32_t>(section_.size()))
     throw std::out_of_range(fmt::format("split_cell_at_centroid: no cell {}", c));
+  if (dim_ != 2)
+    throw std::logic_error("split_cell_at_centroid: 2D meshes only");
   const std::int32_t n0 = cells_[3 * c], n1 = cells_[3 * c + 1], n2 = cells_[3 * c + 2];
   const auto nn = static_cast<std::int32_t>(x_.size() / 2);
   const double ke_before = [&]
@@ -456,6 +494,8 @@ void ExplicitSolver::form_cracks()
 void ExplicitSolver::form_cracks(std::span<const mesh::CrackRequest> requests,
                                  mesh::CrackMethod method)
 {
+  if (dim_ != 2)
+    throw std::logic_error("form_cracks: 2D meshes only (3D cracks: issue 5)");
   if (method == mesh::CrackMethod::none || requests.empty())
     return;
   const std::vector<mesh::CrackRequest> list(requests.begin(), requests.end());
@@ -677,13 +717,18 @@ void ExplicitSolver::apply_topology_change(const mesh::TopologyChange& change)
     if (constraints_[i].dof >= 2 * old_nodes &&
         constraints_[i].kind == model::ConstraintKind::fixed)
       v_[constraints_[i].dof] = 0;
-  fragments_ =
-      mesh::connected_components(cells_, static_cast<std::int32_t>(x_.size() / 2), fragment_);
+  if (dim_ == 2)
+    fragments_ =
+        mesh::connected_components(cells_, static_cast<std::int32_t>(x_.size() / 2), fragment_);
+  else
+    fragment_.assign(section_.size(), 0);
   choose_dt();
 }
 
 void ExplicitSolver::renumber_for_locality()
 {
+  if (dim_ != 2)
+    throw std::logic_error("renumber_for_locality: 2D meshes only");
   const auto lo = mesh::locality_order(x_, 2, cells_, 3);
   const auto& order = lo.order;
   const auto& nn_of = lo.new_node;
@@ -736,25 +781,28 @@ void ExplicitSolver::renumber_for_locality()
     contact_.set_excluded_nodes(bonds_.bonded_nodes());
     update_stable_step();
   }
-  fragments_ =
-      mesh::connected_components(cells_, static_cast<std::int32_t>(x_.size() / 2), fragment_);
+  if (dim_ == 2)
+    fragments_ =
+        mesh::connected_components(cells_, static_cast<std::int32_t>(x_.size() / 2), fragment_);
+  else
+    fragment_.assign(section_.size(), 0);
   deferred_version_ = -1;
   cells_at_renumber_ = static_cast<std::int32_t>(nc);
   choose_dt();
 }
 
-std::array<double, 2> ExplicitSolver::momentum() const
+std::array<double, 3> ExplicitSolver::momentum() const
 {
-  std::array<double, 2> p{0, 0};
+  std::array<double, 3> p{0, 0, 0};
   for (std::size_t i = 0; i < v_.size(); ++i)
-    p[i % 2] += mass_[i] * v_[i];
+    p[i % dim_] += mass_[i] * v_[i];
   return p;
 }
 
 double ExplicitSolver::total_mass() const
 {
   double m = 0;
-  for (std::size_t i = 0; i < mass_.size(); i += 2)
+  for (std::size_t i = 0; i < mass_.size(); i += dim_)
     m += mass_[i];
   return m;
 }
@@ -764,7 +812,8 @@ std::size_t ExplicitSolver::memory_bytes() const
   auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   return bonds_.memory_bytes() + contact_.memory_bytes() + b(body_) + b(node_body_) + b(x_) +
          b(cells_) + b(section_) + b(u_) + b(v_) + b(a_) + b(f_) + b(mass_) + b(minv_) +
-         b(load_prev_) + b(react_prev_) + b(slots_) + elements_.memory_bytes();
+         b(load_prev_) + b(react_prev_) + b(slots_) + b(cell_offsets_) + b(cell_types_) +
+         active_->memory_bytes();
 }
 
 } // namespace fdem::solver

@@ -3,6 +3,7 @@
 /// eqs (8)-(13), with the energy audit of every step.
 
 #include "contact/penalty_contact.h"
+#include "element/solid3d.h"
 #include "element/tri3_plane_stress.h"
 #include "model/model.h"
 
@@ -57,7 +58,10 @@ public:
   const Energies& energies() const { return energy_; }
   int threads() const { return threads_; }
 
-  /// After step(): u_{n+1}, v_{n+1/2} and a_n per dof (2 per node).
+  /// Spatial dimension: 2 or 3 dofs per node (that of the model's mesh).
+  int dim() const { return dim_; }
+
+  /// After step(): u_{n+1}, v_{n+1/2} and a_n per dof (dim() per node).
   std::span<const double> displacement() const { return u_; }
   std::span<const double> velocity() const { return v_; }
   std::span<const double> acceleration() const { return a_; }
@@ -75,19 +79,25 @@ public:
   double displacement_at_station(std::size_t dof) const { return u_[dof] - dt_prev_ * v_[dof]; }
   double velocity_at_station(std::size_t dof) const { return v_[dof] - 0.5 * dtbar_ * a_[dof]; }
 
+  /// The element set in use (2D triangles or 3D solids).
+  const element::ElementSet& element_set() const { return *active_; }
+  /// The 2D triangles (empty in 3D) and the 3D solids (empty in 2D).
   const element::Tri3PlaneStress& elements() const { return elements_; }
+  const element::Solid3D& solids() const { return solids_; }
   const contact::PenaltyContact2D& contact() const { return contact_; }
   const contact::BondedInterfaces2D& bonds() const { return bonds_; }
   /// Empty, or why a material return mapping failed (element, stress):
   /// the run cannot go on.
   const std::string& material_failure() const
   {
-    return topology_failure_.empty() ? elements_.failure_message() : topology_failure_;
+    if (!topology_failure_.empty() || dim_ == 3)
+      return topology_failure_;
+    return elements_.failure_message();
   }
   /// Body of every node.
   std::span<const std::int32_t> node_body() const { return node_body_; }
   std::span<const double> coordinates() const { return x_; }
-  std::int32_t num_nodes() const { return static_cast<std::int32_t>(x_.size() / 2); }
+  std::int32_t num_nodes() const { return static_cast<std::int32_t>(x_.size() / dim_); }
   /// Bumped whenever the mesh (nodes, cells) changes.
   int mesh_version() const { return mesh_version_; }
 
@@ -119,8 +129,11 @@ public:
   /// the number of fragments and the fragment of every cell.
   std::int32_t fragments() const { return fragments_; }
   std::span<const std::int32_t> fragment_of_cell() const { return fragment_; }
-  /// Current connectivity (3 per cell) and the section and body of every cell.
+  /// Current connectivity (3 per cell in 2D; in 3D cell c is cells()[cell_offsets()[c] ..
+  /// cell_offsets()[c + 1]) of type cell_types()[c]) and the section and body of every cell.
   std::span<const std::int32_t> cells() const { return cells_; }
+  std::span<const std::int32_t> cell_offsets() const { return cell_offsets_; }
+  std::span<const mesh::CellType> cell_types() const { return cell_types_; }
   std::span<const std::int32_t> cell_section() const { return section_; }
   std::span<const std::int32_t> cell_body() const { return body_; }
   /// Per cell: bit k set when its edge from local node k to k+1 is a crack face.
@@ -148,8 +161,8 @@ public:
   /// The point loads in force (the model's, on the current node numbers).
   const std::vector<model::DofLoad>& loads() const { return loads_; }
 
-  /// Total linear momentum sum m v_{n-1/2}.
-  std::array<double, 2> momentum() const;
+  /// Total linear momentum sum m v_{n-1/2} (z = 0 in 2D).
+  std::array<double, 3> momentum() const;
   double total_mass() const;
 
   std::size_t memory_bytes() const;
@@ -173,15 +186,20 @@ private:
 
   const model::Model& model_;
   int threads_ = 1;
-  std::vector<double> x_;               ///< reference coordinates, 2 per node
-  std::vector<std::int32_t> cells_;     ///< 3 per cell
-  std::vector<std::int32_t> section_;   ///< per cell
-  std::vector<std::int32_t> body_;      ///< body per cell
-  std::vector<std::int32_t> node_body_; ///< body per node
+  int dim_ = 2;
+  std::vector<double> x_;                  ///< reference coordinates, dim per node
+  std::vector<std::int32_t> cells_;        ///< 3 per cell (2D), see cell_offsets_ (3D)
+  std::vector<std::int32_t> cell_offsets_; ///< 3D: num_cells + 1 offsets into cells_
+  std::vector<mesh::CellType> cell_types_; ///< 3D: type per cell
+  std::vector<std::int32_t> section_;      ///< per cell
+  std::vector<std::int32_t> body_;         ///< body per cell
+  std::vector<std::int32_t> node_body_;    ///< body per node
   contact::PenaltyContact2D contact_;
   contact::BondedInterfaces2D bonds_;
   double bond_omega2_ = 0; ///< squared frequency the bonds add (stable step)
   element::Tri3PlaneStress elements_;
+  element::Solid3D solids_;
+  const element::ElementSet* active_ = &elements_;
   element::StableStep stable_;
   int mesh_version_ = 0;
   std::vector<model::DofConstraint> constraints_;
