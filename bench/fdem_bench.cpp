@@ -1758,6 +1758,39 @@ void BM_solid_step(benchmark::State& state)
   state.counters["setup_s"] = setup;
   state.counters["energy_err"] = err;
 }
+/// The element forces of the 3D plate alone (element set, one thread, with
+/// the strain energy as in a step). Args: type (as BM_solid_step), finite,
+/// affine (1: extruded wedges take the compact kernel, 0: the general one).
+void BM_solid_forces(benchmark::State& state)
+{
+  const auto type = static_cast<mesh::CellType>(state.range(0));
+  const bool finite = state.range(1) != 0, affine = state.range(2) != 0;
+  const auto model = make_plate_3d(type, 30.0, finite);
+  const auto& m = model->mesh;
+  element::Solid3D el;
+  el.build(m.x, m.cells, m.offsets(), m.types(), model->section_of_cell, model->sections, "bench",
+           finite, element::Solid3D::default_block_size, affine);
+  std::vector<double> u(m.x.size()), f(m.x.size(), 0.0);
+  for (std::size_t i = 0; i < u.size(); ++i)
+    u[i] = 1e-4 * std::sin(0.37 * static_cast<double>(i));
+  double e = 0;
+  timed_steps(state, el.size(),
+              [&]
+              {
+                std::fill(f.begin(), f.end(), 0.0);
+                el.add_internal_forces(u, f, true, std::span<double>(&e, 1), {});
+              });
+  state.counters["geom_B/elem"] =
+      static_cast<double>(el.memory_bytes()) / static_cast<double>(el.size());
+}
+BENCHMARK(BM_solid_forces)
+    ->ArgNames({"type", "finite", "affine"})
+    ->Args({2, 0, 1})
+    ->Args({2, 0, 0})
+    ->Args({2, 1, 1})
+    ->Args({2, 1, 0})
+    ->Unit(benchmark::kMillisecond);
+
 BENCHMARK(BM_solid_step)
     ->ArgNames({"type", "finite", "omp"})
     ->Args({2, 0, 1})

@@ -185,6 +185,156 @@ double solid_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __rest
   return energy;
 }
 
+/// Forces of affine wedges (top triangle = bottom triangle translated, so
+/// that the Jacobian is constant): per element only grad xi, grad eta,
+/// grad zeta and the point weight are stored. With m_a, d_a the mean and
+/// half difference of the displacements of the node pair (a, a + 3), the
+/// gradient at zeta_q is H_q = H_m + zeta_q H_d, H_m = sum m_a (x) grad L_a
+/// + delta (x) grad zeta (delta = mean d_a / ... see docs/design.md) and
+/// H_d = sum d_a (x) grad L_a; the nodal forces are assembled from P_+ +
+/// P_- and P_+ - P_-. The same two-point rule as the general kernel, in
+/// about half the operations and a third of the memory.
+template <bool FINITE, bool ENERGY, bool ZALIGNED>
+double affine_wedge_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __restrict conn,
+                           const double* __restrict geom, const std::int32_t* __restrict section,
+                           const double* __restrict ctab, const double* __restrict u,
+                           double* __restrict f)
+{
+  const double g = 1.0 / std::sqrt(3.0);
+  double energy = 0;
+  for (std::int32_t e = e0; e < e1; ++e)
+  {
+    const std::int32_t* n = conn + static_cast<std::size_t>(e) * 6;
+    const double* Gp = geom + static_cast<std::size_t>(e) * 10;
+    // ZALIGNED: triangles in planes z = const, translated along z (a ply
+    // extruded through its thickness): the zero entries are known.
+    const double G[10] = {Gp[0],
+                          Gp[1],
+                          ZALIGNED ? 0.0 : Gp[2],
+                          Gp[3],
+                          Gp[4],
+                          ZALIGNED ? 0.0 : Gp[5],
+                          ZALIGNED ? 0.0 : Gp[6],
+                          ZALIGNED ? 0.0 : Gp[7],
+                          Gp[8],
+                          Gp[9]};
+    const double* c = ctab + 13 * section[e];
+    double m[3][3], d[3][3];
+    for (int a = 0; a < 3; ++a)
+      for (int i = 0; i < 3; ++i)
+      {
+        const double ub = u[3 * static_cast<std::size_t>(n[a]) + i];
+        const double ut = u[3 * static_cast<std::size_t>(n[a + 3]) + i];
+        m[a][i] = 0.5 * (ut + ub);
+        d[a][i] = 0.5 * (ut - ub);
+      }
+    double Hm[3][3], Hd[3][3];
+    for (int i = 0; i < 3; ++i)
+    {
+      const double m1 = m[1][i] - m[0][i], m2 = m[2][i] - m[0][i];
+      const double d1 = d[1][i] - d[0][i], d2 = d[2][i] - d[0][i];
+      const double dl = (d[0][i] + d[1][i] + d[2][i]) * (1.0 / 3.0);
+      for (int j = 0; j < 3; ++j)
+      {
+        Hm[i][j] = m1 * G[j] + m2 * G[3 + j] + dl * G[6 + j];
+        Hd[i][j] = d1 * G[j] + d2 * G[3 + j];
+      }
+    }
+    // A = w (S/2 - g D/2), B = w (S/2 + g D/2) and S with S = P_+ + P_-,
+    // D = P_+ - P_- (P at zeta = +g and -g).
+    double A[3][3], B[3][3], S2[3][3];
+    const double w = G[9];
+    if constexpr (!FINITE)
+    {
+      // Linear: sigma_+- = C (eps_m +- g eps_d), so S = 2 sigma_m and
+      // D = 2 g sigma_d; the energy is w (sigma_m : eps_m + g^2 sigma_d : eps_d).
+      const double em[6] = {
+          Hm[0][0],           Hm[1][1], Hm[2][2], Hm[0][1] + Hm[1][0], Hm[1][2] + Hm[2][1],
+          Hm[0][2] + Hm[2][0]};
+      const double ed[6] = {
+          Hd[0][0],           Hd[1][1], Hd[2][2], Hd[0][1] + Hd[1][0], Hd[1][2] + Hd[2][1],
+          Hd[0][2] + Hd[2][0]};
+      double sm[6], sd[6];
+      stress_from(c, em, sm);
+      stress_from(c, ed, sd);
+      if constexpr (ENERGY)
+      {
+        double a = 0, b = 0;
+        for (int k = 0; k < 6; ++k)
+          a += sm[k] * em[k], b += sd[k] * ed[k];
+        energy += w * (a + g * g * b);
+      }
+      const double Sm[3][3] = {{sm[0], sm[3], sm[5]}, {sm[3], sm[1], sm[4]}, {sm[5], sm[4], sm[2]}};
+      const double Sd[3][3] = {{sd[0], sd[3], sd[5]}, {sd[3], sd[1], sd[4]}, {sd[5], sd[4], sd[2]}};
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+        {
+          A[i][j] = w * (Sm[i][j] - g * g * Sd[i][j]);
+          B[i][j] = w * (Sm[i][j] + g * g * Sd[i][j]);
+          S2[i][j] = 2 * Sm[i][j];
+        }
+    }
+    else
+    {
+      double Pq[2][3][3];
+      for (int q = 0; q < 2; ++q)
+      {
+        const double z = q == 0 ? g : -g;
+        double H[3][3];
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j)
+            H[i][j] = Hm[i][j] + z * Hd[i][j];
+        double E[6] = {H[0][0],           H[1][1],           H[2][2],
+                       H[0][1] + H[1][0], H[1][2] + H[2][1], H[0][2] + H[2][0]};
+        double HtH[3][3];
+        for (int i = 0; i < 3; ++i)
+          for (int j = i; j < 3; ++j)
+            HtH[i][j] = H[0][i] * H[0][j] + H[1][i] * H[1][j] + H[2][i] * H[2][j];
+        E[0] += 0.5 * HtH[0][0];
+        E[1] += 0.5 * HtH[1][1];
+        E[2] += 0.5 * HtH[2][2];
+        E[3] += HtH[0][1];
+        E[4] += HtH[1][2];
+        E[5] += HtH[0][2];
+        double S[6];
+        stress_from(c, E, S);
+        if constexpr (ENERGY)
+          energy +=
+              0.5 * w *
+              (S[0] * E[0] + S[1] * E[1] + S[2] * E[2] + S[3] * E[3] + S[4] * E[4] + S[5] * E[5]);
+        const double St[3][3] = {{S[0], S[3], S[5]}, {S[3], S[1], S[4]}, {S[5], S[4], S[2]}};
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j)
+            Pq[q][i][j] = St[i][j] + H[i][0] * St[0][j] + H[i][1] * St[1][j] + H[i][2] * St[2][j];
+      }
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+        {
+          const double Sij = Pq[0][i][j] + Pq[1][i][j], Dij = Pq[0][i][j] - Pq[1][i][j];
+          A[i][j] = w * (0.5 * Sij - 0.5 * g * Dij);
+          B[i][j] = w * (0.5 * Sij + 0.5 * g * Dij);
+          S2[i][j] = Sij;
+        }
+    }
+    // f_bot_a = A grad L_a - w S grad zeta / 6, f_top_a = B grad L_a + w S grad zeta / 6.
+    for (int i = 0; i < 3; ++i)
+    {
+      const double cz = w * (1.0 / 6.0) * (S2[i][0] * G[6] + S2[i][1] * G[7] + S2[i][2] * G[8]);
+      const double Ax = A[i][0] * G[0] + A[i][1] * G[1] + A[i][2] * G[2];
+      const double Ay = A[i][0] * G[3] + A[i][1] * G[4] + A[i][2] * G[5];
+      const double Bx = B[i][0] * G[0] + B[i][1] * G[1] + B[i][2] * G[2];
+      const double By = B[i][0] * G[3] + B[i][1] * G[4] + B[i][2] * G[5];
+      f[3 * static_cast<std::size_t>(n[0]) + i] += -Ax - Ay - cz;
+      f[3 * static_cast<std::size_t>(n[1]) + i] += Ax - cz;
+      f[3 * static_cast<std::size_t>(n[2]) + i] += Ay - cz;
+      f[3 * static_cast<std::size_t>(n[3]) + i] += -Bx - By + cz;
+      f[3 * static_cast<std::size_t>(n[4]) + i] += Bx + cz;
+      f[3 * static_cast<std::size_t>(n[5]) + i] += By + cz;
+    }
+  }
+  return energy;
+}
+
 using Kernel = double (*)(std::int32_t, std::int32_t, const std::int32_t*, const double*,
                           const std::int32_t*, const double*, const double*, double*);
 
@@ -195,8 +345,17 @@ template <int NPC, int NGP> Kernel pick(bool finite, bool energy)
   return energy ? solid_forces<NPC, NGP, false, true> : solid_forces<NPC, NGP, false, false>;
 }
 
-Kernel kernel_for(CellType t, bool finite, bool energy)
+template <bool Z> Kernel pick_affine(bool finite, bool energy)
 {
+  if (finite)
+    return energy ? affine_wedge_forces<true, true, Z> : affine_wedge_forces<true, false, Z>;
+  return energy ? affine_wedge_forces<false, true, Z> : affine_wedge_forces<false, false, Z>;
+}
+
+Kernel kernel_for(CellType t, bool affine, bool zaligned, bool finite, bool energy)
+{
+  if (affine)
+    return zaligned ? pick_affine<true>(finite, energy) : pick_affine<false>(finite, energy);
   switch (t)
   {
   case CellType::tetrahedron4:
@@ -215,12 +374,38 @@ double det3(const double m[3][3])
          m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
 }
 
+/// dN/dx, dN/dy, dN/dz (npc each) and the weight at point q of element e,
+/// for any storage of the group.
+void point_gradients(const Solid3D::Group& grp, std::size_t e, int q, double* g)
+{
+  const int npc = grp.npc;
+  if (!grp.affine)
+  {
+    const double* s = &grp.geom[(e * grp.ngp + q) * (3 * npc + 1)];
+    std::copy(s, s + 3 * npc + 1, g);
+    return;
+  }
+  const double* G = &grp.geom[e * 10];
+  const double z = q == 0 ? -1.0 / std::sqrt(3.0) : 1.0 / std::sqrt(3.0);
+  for (int j = 0; j < 3; ++j)
+  {
+    const double gl[3] = {-G[j] - G[3 + j], G[j], G[3 + j]};
+    for (int a = 0; a < 3; ++a)
+    {
+      g[j * npc + a] = 0.5 * (1 - z) * gl[a] - G[6 + j] / 6.0;
+      g[j * npc + a + 3] = 0.5 * (1 + z) * gl[a] + G[6 + j] / 6.0;
+    }
+  }
+  g[3 * npc] = G[9];
+}
+
 /// Gradient H = du/dX at integration point q of element e of a group.
 void gradient(const Solid3D::Group& grp, std::int32_t e, int q, std::span<const double> u,
               double H[3][3])
 {
   const int npc = grp.npc;
-  const double* g = &grp.geom[(static_cast<std::size_t>(e) * grp.ngp + q) * (3 * npc + 1)];
+  double g[25];
+  point_gradients(grp, static_cast<std::size_t>(e), q, g);
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
     {
@@ -237,7 +422,7 @@ void Solid3D::build(std::span<const double> x, std::span<const std::int32_t> cel
                     std::span<const std::int32_t> offsets, std::span<const mesh::CellType> types,
                     std::span<const std::int32_t> section_of_cell,
                     std::span<const Section> sections, const std::string& source, bool finite,
-                    std::int32_t block_size)
+                    std::int32_t block_size, bool affine_wedges)
 {
   finite_ = finite;
   num_cells_ = static_cast<std::int32_t>(types.size());
@@ -348,6 +533,85 @@ void Solid3D::build(std::span<const double> x, std::span<const std::int32_t> cel
         volume_[c] += ref.w[q] * det;
       }
     }
+    if (t == CellType::wedge6)
+    {
+      // Affine wedges (top triangle = bottom translated: every wedge of an
+      // extruded ply mesh) go to a group of their own with the compact
+      // storage and kernel of affine_wedge_forces.
+      Group aff, gen;
+      aff.type = gen.type = t;
+      aff.npc = gen.npc = npc;
+      aff.ngp = gen.ngp = ngp;
+      aff.affine = true;
+      for (std::size_t e = 0; e < grp.cell.size(); ++e)
+      {
+        const std::int32_t* n = &grp.conn[e * npc];
+        auto X = [&](int k, int d) { return x[3 * static_cast<std::size_t>(n[k]) + d]; };
+        double size = 0, dev = 0;
+        for (int d = 0; d < 3; ++d)
+        {
+          const double v0 = X(3, d) - X(0, d);
+          size = std::max(
+              {size, std::abs(X(1, d) - X(0, d)), std::abs(X(2, d) - X(0, d)), std::abs(v0)});
+          dev = std::max({dev, std::abs(X(4, d) - X(1, d) - v0), std::abs(X(5, d) - X(2, d) - v0)});
+        }
+        Group& to = affine_wedges && dev <= 1e-10 * size ? aff : gen;
+        to.cell.push_back(grp.cell[e]);
+        to.section.push_back(grp.section[e]);
+        to.conn.insert(to.conn.end(), n, n + npc);
+        if (&to == &gen)
+        {
+          const auto* gsrc = &grp.geom[e * ngp * G];
+          gen.geom.insert(gen.geom.end(), gsrc, gsrc + ngp * G);
+          continue;
+        }
+        // Constant Jacobian: columns x1 - x0, x2 - x0, (x3 - x0) / 2; its
+        // inverse's rows are grad xi, grad eta, grad zeta.
+        double J[3][3];
+        for (int d = 0; d < 3; ++d)
+        {
+          J[d][0] = X(1, d) - X(0, d);
+          J[d][1] = X(2, d) - X(0, d);
+          J[d][2] = 0.5 * (X(3, d) - X(0, d));
+        }
+        const double det = det3(J);
+        const double Ji[3][3] = {{(J[1][1] * J[2][2] - J[1][2] * J[2][1]) / det,
+                                  (J[0][2] * J[2][1] - J[0][1] * J[2][2]) / det,
+                                  (J[0][1] * J[1][2] - J[0][2] * J[1][1]) / det},
+                                 {(J[1][2] * J[2][0] - J[1][0] * J[2][2]) / det,
+                                  (J[0][0] * J[2][2] - J[0][2] * J[2][0]) / det,
+                                  (J[0][2] * J[1][0] - J[0][0] * J[1][2]) / det},
+                                 {(J[1][0] * J[2][1] - J[1][1] * J[2][0]) / det,
+                                  (J[0][1] * J[2][0] - J[0][0] * J[2][1]) / det,
+                                  (J[0][0] * J[1][1] - J[0][1] * J[1][0]) / det}};
+        for (int r = 0; r < 3; ++r)
+          for (int d = 0; d < 3; ++d)
+            aff.geom.push_back(Ji[r][d]);
+        aff.geom.push_back(0.5 * det);
+      }
+      // Every affine wedge aligned with z (zero in-plane components of grad
+      // zeta and zero z components of grad xi, grad eta): the kernel drops them.
+      aff.zaligned = true;
+      for (std::size_t e = 0; e < aff.cell.size() && aff.zaligned; ++e)
+      {
+        const double* ge = &aff.geom[10 * e];
+        const double scale = std::max(
+            {std::abs(ge[0]), std::abs(ge[1]), std::abs(ge[3]), std::abs(ge[4]), std::abs(ge[8])});
+        for (int k : {2, 5, 6, 7})
+          aff.zaligned = aff.zaligned && std::abs(ge[k]) <= 1e-14 * scale;
+      }
+      if (aff.zaligned)
+        for (std::size_t e = 0; e < aff.cell.size(); ++e)
+          for (int k : {2, 5, 6, 7})
+            aff.geom[10 * e + k] = 0.0;
+      for (Group* gp : {&aff, &gen})
+        if (!gp->cell.empty())
+        {
+          gp->schedule = make_block_schedule(gp->conn, npc, num_nodes_, block_size);
+          groups_.push_back(std::move(*gp));
+        }
+      continue;
+    }
     grp.schedule = make_block_schedule(grp.conn, npc, num_nodes_, block_size);
     groups_.push_back(std::move(grp));
   }
@@ -365,7 +629,7 @@ void Solid3D::add_internal_forces(std::span<const double> u, std::span<double> f
   double e_local = 0;
   for (const auto& grp : groups_)
   {
-    const Kernel k = kernel_for(grp.type, finite_, energy);
+    const Kernel k = kernel_for(grp.type, grp.affine, grp.zaligned, finite_, energy);
     const auto ne = static_cast<std::int32_t>(grp.cell.size());
     const std::int32_t bs = grp.schedule.block_size;
     const int ncol = grp.schedule.num_colours();
@@ -400,13 +664,15 @@ void Solid3D::add_lumped_mass(std::span<double> node_mass) const
   for (const auto& grp : groups_)
   {
     const Reference& ref = reference_of(grp.type);
-    const int npc = grp.npc, ngp = grp.ngp, G = 3 * npc + 1;
+    const int npc = grp.npc, ngp = grp.ngp;
     for (std::size_t e = 0; e < grp.cell.size(); ++e)
     {
       const double rho = sections_[grp.section[e]].rho;
       for (int q = 0; q < ngp; ++q)
       {
-        const double w = grp.geom[(e * ngp + q) * G + 3 * npc];
+        double g[25];
+        point_gradients(grp, e, q, g);
+        const double w = g[3 * npc];
         for (int a = 0; a < npc; ++a)
           node_mass[grp.conn[e * npc + a]] += rho * w * ref.N[q][a];
       }
@@ -423,13 +689,14 @@ void Solid3D::element_stiffness(std::int32_t c, std::vector<double>& k,
     if (it == grp.cell.end() || *it != c)
       continue;
     const auto e = static_cast<std::size_t>(it - grp.cell.begin());
-    const int npc = grp.npc, ngp = grp.ngp, G = 3 * npc + 1, nd = 3 * npc;
+    const int npc = grp.npc, ngp = grp.ngp, nd = 3 * npc;
     nodes.assign(grp.conn.begin() + e * npc, grp.conn.begin() + (e + 1) * npc);
     k.assign(static_cast<std::size_t>(nd) * nd, 0.0);
     const double* ct = &ctab_[13 * grp.section[e]];
     for (int q = 0; q < ngp; ++q)
     {
-      const double* g = &grp.geom[(e * ngp + q) * G];
+      double g[25];
+      point_gradients(grp, e, q, g);
       const double w = g[3 * npc];
       // B (6 x nd) in Voigt order with engineering shear.
       std::vector<double> B(6 * nd, 0.0);
@@ -478,7 +745,7 @@ StableStep Solid3D::stable_time_step(std::span<const double> x) const
   for (const auto& grp : groups_)
   {
     const Reference& ref = reference_of(grp.type);
-    const int npc = grp.npc, ngp = grp.ngp, G = 3 * npc + 1, nd = 3 * npc;
+    const int npc = grp.npc, ngp = grp.ngp, nd = 3 * npc;
     Eigen::MatrixXd A(nd, nd);
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(nd);
     for (std::size_t e = 0; e < grp.cell.size(); ++e)
@@ -489,7 +756,11 @@ StableStep Solid3D::stable_time_step(std::span<const double> x) const
       double m[8] = {};
       for (int q = 0; q < ngp; ++q)
         for (int a = 0; a < npc; ++a)
-          m[a] += rho * grp.geom[(e * ngp + q) * G + 3 * npc] * ref.N[q][a];
+        {
+          double g[25];
+          point_gradients(grp, e, q, g);
+          m[a] += rho * g[3 * npc] * ref.N[q][a];
+        }
       for (int i = 0; i < nd; ++i)
         for (int j = 0; j < nd; ++j)
           A(i, j) = k[static_cast<std::size_t>(i) * nd + j] / std::sqrt(m[i / 3] * m[j / 3]);
@@ -577,7 +848,7 @@ void Solid3D::strain_stress(std::span<const double> u, std::span<double> strain,
 {
   for (const auto& grp : groups_)
   {
-    const int npc = grp.npc, ngp = grp.ngp, G = 3 * npc + 1;
+    const int npc = grp.npc, ngp = grp.ngp;
     for (std::size_t e = 0; e < grp.cell.size(); ++e)
     {
       const std::int32_t c = grp.cell[e];
@@ -617,7 +888,9 @@ void Solid3D::strain_stress(std::span<const double> u, std::span<double> strain,
             for (int j = 0; j < 3; ++j)
               sig[i][j] = s2[i][j];
         }
-        const double w = grp.geom[(e * ngp + q) * G + 3 * npc];
+        double gq[25];
+        point_gradients(grp, e, q, gq);
+        const double w = gq[3 * npc];
         wsum += w;
         const double ec[6] = {E[0][0], E[1][1], E[2][2], E[0][1], E[1][2], E[0][2]};
         const double sc[6] = {sig[0][0], sig[1][1], sig[2][2], sig[0][1], sig[1][2], sig[0][2]};

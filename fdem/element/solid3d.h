@@ -48,12 +48,14 @@ public:
   /// offsets[c + 1]). Throws InputError for an element with a
   /// non-positive Jacobian at an integration point (naming the cell, its
   /// centroid and the Jacobian), a cell type that is not 3D, or a section
-  /// stiffness not of the orthotropic-about-z form.
+  /// stiffness not of the orthotropic-about-z form. `affine_wedges` false
+  /// keeps every wedge in the general storage and kernel (for tests and
+  /// benchmarks of the affine one).
   void build(std::span<const double> x, std::span<const std::int32_t> cells,
              std::span<const std::int32_t> offsets, std::span<const mesh::CellType> types,
              std::span<const std::int32_t> section_of_cell, std::span<const Section> sections,
              const std::string& source, bool finite = true,
-             std::int32_t block_size = default_block_size);
+             std::int32_t block_size = default_block_size, bool affine_wedges = true);
   bool finite() const { return finite_; }
 
   int dim() const override { return 3; }
@@ -92,11 +94,17 @@ public:
   {
     mesh::CellType type = mesh::CellType::wedge6;
     int npc = 0, ngp = 0;
+    /// Affine wedges (top triangle = bottom translated): geom holds grad xi,
+    /// grad eta, grad zeta and the point weight, 10 doubles per element.
+    bool affine = false;
+    /// Affine and aligned with z (plies in z = const planes, extruded along
+    /// z): the kernel skips the known zeros.
+    bool zaligned = false;
     std::vector<std::int32_t> cell;    ///< global cell of each element
     std::vector<std::int32_t> conn;    ///< npc per element
     std::vector<std::int32_t> section; ///< per element
     /// Per element and integration point: dN/dx (npc), dN/dy (npc), dN/dz
-    /// (npc), then the weight w detJ: 3 npc + 1 doubles.
+    /// (npc), then the weight w detJ: 3 npc + 1 doubles (affine: see above).
     std::vector<double> geom;
     BlockSchedule schedule;
   };

@@ -343,3 +343,54 @@ TEST(Solid3D, SmallStrainForcesAreStiffnessTimesDisplacement)
     EXPECT_NEAR(e, 0.5 * uku, 1e-12 * std::abs(uku));
   }
 }
+
+// The compact kernel of affine wedges (top = bottom translated, the wedges
+// of extruded ply meshes) computes the same forces and energy as the
+// general two-point kernel, small and finite strain, on a mesh of oblique
+// (sheared) prisms with a ply at 30 degrees: to round-off (1e-12).
+TEST(Solid3D, AffineWedgeKernelAgreesWithTheGeneralOne)
+{
+  for (const bool sheared : {true, false})
+    for (bool finite : {false, true})
+    {
+      auto mesh = mesh::make_box(2.0, 1.5, 1.0, 4, 3, 2, CellType::wedge6);
+      for (std::int32_t n = 0; n < mesh.num_nodes(); ++n)
+      {
+        const double x = mesh.x[3 * n], y = mesh.x[3 * n + 1], z = mesh.x[3 * n + 2];
+        // A non-uniform in-plane map, the same on every layer; sheared: the
+        // layers also slide (oblique prisms) and tilt.
+        const double s = sheared ? 1.0 : 0.0;
+        mesh.x[3 * n] = x + s * 0.3 * z + 0.1 * y * y;
+        mesh.x[3 * n + 1] = y + s * 0.2 * z + 0.05 * x * y;
+        mesh.x[3 * n + 2] = z + s * 0.1 * x;
+      }
+      auto m = test::model_on(mesh, test::t300(), 30.0);
+      element::Solid3D a, b;
+      const auto& mm = m.mesh;
+      a.build(mm.x, mm.cells, mm.offsets(), mm.types(), m.section_of_cell, m.sections, "t", finite,
+              256, true);
+      b.build(mm.x, mm.cells, mm.offsets(), mm.types(), m.section_of_cell, m.sections, "t", finite,
+              256, false);
+      ASSERT_EQ(a.groups().size(), 1u);
+      EXPECT_TRUE(a.groups()[0].affine);
+      EXPECT_EQ(a.groups()[0].zaligned, !sheared);
+      EXPECT_FALSE(b.groups()[0].affine);
+      std::vector<double> u(mm.x.size()), fa(u.size(), 0.0), fb(u.size(), 0.0);
+      unsigned seed = 3;
+      for (auto& v : u)
+      {
+        seed = seed * 1664525u + 1013904223u;
+        v = 2e-2 * (static_cast<double>(seed >> 8) / (1u << 24) - 0.5);
+      }
+      double ea = 0, eb = 0;
+      a.add_internal_forces(u, fa, true, std::span(&ea, 1), {});
+      b.add_internal_forces(u, fb, true, std::span(&eb, 1), {});
+      double fm = 0, err = 0;
+      for (std::size_t i = 0; i < u.size(); ++i)
+        fm = std::max(fm, std::abs(fb[i])), err = std::max(err, std::abs(fa[i] - fb[i]));
+      EXPECT_LT(err, 1e-12 * fm) << (finite ? "finite" : "small");
+      EXPECT_NEAR(ea, eb, 1e-12 * eb);
+      EXPECT_NEAR(a.stable_time_step(mm.x).dt, b.stable_time_step(mm.x).dt, 1e-12);
+      EXPECT_LT(a.memory_bytes(), b.memory_bytes());
+    }
+}
