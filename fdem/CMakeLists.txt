@@ -18,6 +18,7 @@ add_library(fdem
   mesh/bodies.cpp
   mesh/crack_former.cpp
   contact/penalty_contact.cpp
+  contact/penalty_contact_3d.cpp
   contact/cohesive_law.cpp
   contact/bonded_interface.cpp
   solver/explicit_solver.cpp

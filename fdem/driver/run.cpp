@@ -440,10 +440,10 @@ RunSummary run(const model::Model& model, const RunOptions& options)
     j["bonds"] = {
         {"total", b.bonds}, {"intact", b.intact}, {"softening", b.softening}, {"failed", b.failed}};
   }
-  if (!solver.contact().empty())
-    j["contact"] = {{"candidates", solver.contact().stats().candidates},
-                    {"active", solver.contact().stats().active},
-                    {"rebuilds", solver.contact().stats().rebuilds}};
+  if (solver.has_contact())
+    j["contact"] = {{"candidates", solver.contact_stats().candidates},
+                    {"active", solver.contact_stats().active},
+                    {"rebuilds", solver.contact_stats().rebuilds}};
   if (solver.forms_cracks())
   {
     const auto& c = solver.crack_stats();

@@ -1,6 +1,7 @@
 #include "mesh/bodies.h"
 
 #include <algorithm>
+#include <array>
 #include <map>
 #include <numeric>
 #include <unordered_map>
@@ -146,6 +147,88 @@ Boundary extract_boundary(std::span<const std::int32_t> cells, std::int32_t num_
   for (std::size_t s = 0; s < bd.segments.size(); ++s)
     bd.node_segments[fill[index[bd.segments[s]]]++] = static_cast<std::int32_t>(s / 2);
   return bd;
+}
+
+namespace
+{
+/// Local faces of a cell type, counter-clockwise seen from outside (gmsh
+/// node orders, mesh.h); -1 ends a triangle.
+struct FaceTable
+{
+  int count = 0;
+  int nodes[6][4] = {};
+};
+
+const FaceTable& faces_of(CellType t)
+{
+  static const FaceTable tet{4, {{0, 2, 1, -1}, {0, 1, 3, -1}, {1, 2, 3, -1}, {0, 3, 2, -1}}};
+  static const FaceTable wedge{
+      5, {{0, 2, 1, -1}, {3, 4, 5, -1}, {0, 1, 4, 3}, {1, 2, 5, 4}, {2, 0, 3, 5}}};
+  static const FaceTable hex{
+      6, {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}}};
+  return t == CellType::tetrahedron4 ? tet : t == CellType::wedge6 ? wedge : hex;
+}
+} // namespace
+
+BoundaryFaces extract_boundary_faces(std::span<const std::int32_t> cells,
+                                     std::span<const std::int32_t> offsets,
+                                     std::span<const CellType> types, std::int32_t num_nodes)
+{
+  // Faces keyed by their sorted nodes; a face seen twice is interior.
+  struct Key
+  {
+    std::array<std::int32_t, 4> n;
+    bool operator==(const Key&) const = default;
+  };
+  struct Hash
+  {
+    std::size_t operator()(const Key& k) const
+    {
+      std::uint64_t h = 1469598103934665603ULL;
+      for (auto v : k.n)
+        h = (h ^ static_cast<std::uint32_t>(v)) * 1099511628211ULL;
+      return static_cast<std::size_t>(h);
+    }
+  };
+  std::unordered_map<Key, std::pair<std::int32_t, std::int64_t>, Hash> seen; // count, cell*8+face
+  const auto nc = static_cast<std::int32_t>(types.size());
+  seen.reserve(static_cast<std::size_t>(nc) * 3);
+  for (std::int32_t c = 0; c < nc; ++c)
+  {
+    const auto& ft = faces_of(types[c]);
+    for (int f = 0; f < ft.count; ++f)
+    {
+      Key k{{-1, -1, -1, -1}};
+      for (int j = 0; j < 4; ++j)
+        k.n[j] = ft.nodes[f][j] < 0 ? -1 : cells[offsets[c] + ft.nodes[f][j]];
+      std::sort(k.n.begin(), k.n.end());
+      auto [it, inserted] = seen.try_emplace(k, 0, std::int64_t{8} * c + f);
+      ++it->second.first;
+    }
+  }
+  std::vector<std::int64_t> order;
+  for (const auto& [k, v] : seen)
+    if (v.first == 1)
+      order.push_back(v.second);
+  std::sort(order.begin(), order.end()); // deterministic: by cell, then face
+  BoundaryFaces bf;
+  for (const auto cf : order)
+  {
+    const auto c = static_cast<std::int32_t>(cf / 8);
+    const int f = static_cast<int>(cf % 8);
+    const auto& ft = faces_of(types[c]);
+    for (int j = 0; j < 4; ++j)
+      bf.faces.push_back(ft.nodes[f][j] < 0 ? -1 : cells[offsets[c] + ft.nodes[f][j]]);
+    bf.face_cell.push_back(c);
+  }
+  std::vector<std::uint8_t> on(num_nodes, 0);
+  for (auto n : bf.faces)
+    if (n >= 0)
+      on[n] = 1;
+  for (std::int32_t n = 0; n < num_nodes; ++n)
+    if (on[n])
+      bf.nodes.push_back(n);
+  return bf;
 }
 
 } // namespace fdem::mesh

@@ -35,4 +35,20 @@ struct Boundary
 
 Boundary extract_boundary(std::span<const std::int32_t> cells, std::int32_t num_nodes);
 
+/// Boundary faces of a 3D mesh: faces used by exactly one cell, their nodes
+/// ordered counter-clockwise seen from outside (the right-hand normal points
+/// out of the cell). Triangles have face[4 f + 3] = -1.
+struct BoundaryFaces
+{
+  std::vector<std::int32_t> faces;     ///< 4 nodes per face
+  std::vector<std::int32_t> face_cell; ///< the cell of each face
+  std::vector<std::int32_t> nodes;     ///< boundary nodes, sorted
+
+  std::int32_t num_faces() const { return static_cast<std::int32_t>(face_cell.size()); }
+};
+
+BoundaryFaces extract_boundary_faces(std::span<const std::int32_t> cells,
+                                     std::span<const std::int32_t> offsets,
+                                     std::span<const CellType> types, std::int32_t num_nodes);
+
 } // namespace fdem::mesh

@@ -382,24 +382,37 @@ Mesh make_box(double lx, double ly, double lz, int nx, int ny, int nz, CellType 
   return m;
 }
 
-void append(Mesh& target, const Mesh& part, double dx, double dy, const std::string& suffix)
+void append(Mesh& target, const Mesh& part, double dx, double dy, const std::string& suffix,
+            double dz)
 {
   const auto n0 = target.num_nodes();
   const auto c0 = target.num_cells();
+  const int gd = part.gdim;
+  const double shift[3] = {dx, dy, dz};
   for (std::int32_t n = 0; n < part.num_nodes(); ++n)
-  {
-    target.x.push_back(part.x[2 * n] + dx);
-    target.x.push_back(part.x[2 * n + 1] + dy);
-  }
-  for (auto c : part.cells)
-    target.cells.push_back(c + n0);
+    for (int d = 0; d < gd; ++d)
+      target.x.push_back(part.x[gd * n + d] + shift[d]);
+  if (c0 == 0 && target.cell_type != CellType::mixed)
+    target.cell_type = part.cell_type;
+  if (target.cell_type == part.cell_type && part.cell_type != CellType::mixed)
+    for (auto c : part.cells)
+      target.cells.push_back(c + n0);
+  else
+    for (std::int32_t c = 0; c < part.num_cells(); ++c)
+    {
+      std::vector<std::int32_t> nodes(part.cell(c).begin(), part.cell(c).end());
+      for (auto& n : nodes)
+        n += n0;
+      target.add_cell(part.type_of(c), nodes);
+    }
   for (auto g : part.groups)
   {
     g.name += suffix;
     for (auto& n : g.nodes)
       n += n0;
     for (auto& n : g.facets)
-      n += n0;
+      if (n >= 0)
+        n += n0;
     for (auto& c : g.cells)
       c += c0;
     target.groups.push_back(std::move(g));

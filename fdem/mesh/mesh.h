@@ -147,10 +147,11 @@ Mesh make_rectangle(double lx, double ly, int nx, int ny);
 /// "ymin", "ymax", "zmin", "zmax" (faces).
 Mesh make_box(double lx, double ly, double lz, int nx, int ny, int nz, CellType type);
 
-/// Append `part` (same cell type, 2D) to `target`: its nodes shifted by
-/// (dx, dy), its cells, and its groups renamed NAME + suffix. The nodes are
+/// Append `part` (same dimension) to `target`: its nodes shifted by
+/// (dx, dy[, dz]), its cells, and its groups renamed NAME + suffix. The nodes are
 /// new ones, not merged with target's: the two meshes stay disconnected
 /// (as plies of separate bodies, built in code by tests and benchmarks).
-void append(Mesh& target, const Mesh& part, double dx, double dy, const std::string& suffix);
+void append(Mesh& target, const Mesh& part, double dx, double dy, const std::string& suffix,
+            double dz = 0);
 
 } // namespace fdem::mesh

@@ -644,8 +644,6 @@ Model read_model(const std::filesystem::path& path)
   // Contact between bodies
   for (const auto& c : top.tables("contact"))
   {
-    if (gd == 3)
-      c.fail_table("contact is not yet available for 3D meshes");
     const auto names = c.strings("bodies");
     if (names.size() != 2)
       c.fail("bodies", "must name two bodies (the same twice for self-contact)");

@@ -50,9 +50,9 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   if (dim_ == 3)
   {
     // Not yet in 3D: contact, bonds, failure (issue 5 brings them).
-    if (!model.contacts.empty() || !model.interfaces.empty())
-      throw InputError(fmt::format("{}: contact and bonded interfaces are not yet available for "
-                                   "3D meshes ({})",
+    if (!model.interfaces.empty())
+      throw InputError(fmt::format("{}: bonded interfaces are not yet available for 3D meshes "
+                                   "({})",
                                    model.file, model.mesh.source));
     for (const auto& sec : model.sections)
       if (sec.failure.enabled)
@@ -175,6 +175,16 @@ void ExplicitSolver::rebuild_mesh_data()
           static_cast<std::int32_t>(laws.size());
       laws.push_back(c.law);
     }
+    if (dim_ == 3)
+    {
+      const auto faces = mesh::extract_boundary_faces(cells_, cell_offsets_, cell_types_,
+                                                      static_cast<std::int32_t>(nn));
+      contact3_.build(faces, node_body_, x_, nb, std::move(laws), std::move(pair_law),
+                      step_ > 0 ? std::span<const double>(u_) : std::span<const double>());
+      update_stable_step();
+      ++mesh_version_;
+      return;
+    }
     const auto boundary = mesh::extract_boundary(cells_, static_cast<std::int32_t>(nn));
     std::vector<double> seg_t(boundary.segment_cell.size());
     for (std::size_t s = 0; s < seg_t.size(); ++s)
@@ -209,6 +219,8 @@ void ExplicitSolver::update_stable_step()
   };
   if (!contact_.empty())
     stiffen(contact_.max_omega_squared(node_masses()));
+  if (!contact3_.empty())
+    stiffen(contact3_.max_omega_squared(node_masses()));
   if (bond_omega2_ > 0)
     stiffen(bond_omega2_);
 }
@@ -266,6 +278,8 @@ void ExplicitSolver::step(double t_stop)
       double stored = 0;
       if (!contact_.empty())
         stored += contact_.add_forces(x_, u_, f_, friction);
+      if (!contact3_.empty())
+        stored += contact3_.add_forces(x_, u_, f_, friction);
       if (!bonds_.empty())
         stored += bonds_.add_forces(x_, u_, f_, fracture);
       energy_.contact = stored;
@@ -810,10 +824,10 @@ double ExplicitSolver::total_mass() const
 std::size_t ExplicitSolver::memory_bytes() const
 {
   auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
-  return bonds_.memory_bytes() + contact_.memory_bytes() + b(body_) + b(node_body_) + b(x_) +
-         b(cells_) + b(section_) + b(u_) + b(v_) + b(a_) + b(f_) + b(mass_) + b(minv_) +
-         b(load_prev_) + b(react_prev_) + b(slots_) + b(cell_offsets_) + b(cell_types_) +
-         active_->memory_bytes();
+  return bonds_.memory_bytes() + contact_.memory_bytes() + contact3_.memory_bytes() + b(body_) +
+         b(node_body_) + b(x_) + b(cells_) + b(section_) + b(u_) + b(v_) + b(a_) + b(f_) +
+         b(mass_) + b(minv_) + b(load_prev_) + b(react_prev_) + b(slots_) + b(cell_offsets_) +
+         b(cell_types_) + active_->memory_bytes();
 }
 
 } // namespace fdem::solver

@@ -3,6 +3,7 @@
 /// eqs (8)-(13), with the energy audit of every step.
 
 #include "contact/penalty_contact.h"
+#include "contact/penalty_contact_3d.h"
 #include "element/solid3d.h"
 #include "element/tri3_plane_stress.h"
 #include "model/model.h"
@@ -85,6 +86,13 @@ public:
   const element::Tri3PlaneStress& elements() const { return elements_; }
   const element::Solid3D& solids() const { return solids_; }
   const contact::PenaltyContact2D& contact() const { return contact_; }
+  const contact::PenaltyContact3D& contact_3d() const { return contact3_; }
+  /// The counters of the contact in use (2D or 3D).
+  const contact::ContactStats& contact_stats() const
+  {
+    return dim_ == 3 ? contact3_.stats() : contact_.stats();
+  }
+  bool has_contact() const { return !contact_.empty() || !contact3_.empty(); }
   const contact::BondedInterfaces2D& bonds() const { return bonds_; }
   /// Empty, or why a material return mapping failed (element, stress):
   /// the run cannot go on.
@@ -195,6 +203,7 @@ private:
   std::vector<std::int32_t> body_;         ///< body per cell
   std::vector<std::int32_t> node_body_;    ///< body per node
   contact::PenaltyContact2D contact_;
+  contact::PenaltyContact3D contact3_;
   contact::BondedInterfaces2D bonds_;
   double bond_omega2_ = 0; ///< squared frequency the bonds add (stable step)
   element::Tri3PlaneStress elements_;
