@@ -9,6 +9,7 @@
 /// medians (or single runs) of this invocation. See docs/performance.md.
 
 #include "contact/penalty_contact.h"
+#include "contact/penalty_contact_3d.h"
 #include "element/block_schedule.h"
 #include "element/tri3_plane_stress.h"
 #include "material/elastic_material.h"
@@ -1369,6 +1370,103 @@ void BM_contact(benchmark::State& state)
       static_cast<double>(contact.memory_bytes()) / static_cast<double>(boundary.nodes.size());
 }
 BENCHMARK(BM_contact)
+    ->ArgNames({"boundary_nodes", "rebuild"})
+    ->Args({10000, 0})
+    ->Args({100000, 0})
+    ->Args({1000000, 0})
+    ->Args({10000, 1})
+    ->Args({100000, 1})
+    ->Args({1000000, 1})
+    ->Unit(benchmark::kMillisecond);
+
+/// 3D: a checkerboard of unit cubes (one hexahedron each: 6 quadrilateral
+/// faces, 12 contact triangles, 8 boundary nodes) with gaps of 0.05, the
+/// cubes alternating between two bodies in contact, those of body 1 pressed
+/// 0.06 into a neighbour along x. Arg: boundary nodes (10k, 100k, 1M);
+/// "rebuild": broad phase and narrow phase every step (nodes moved beyond
+/// the skin), else the narrow phase alone. Counter: boundary nodes per second.
+void BM_contact_3d(benchmark::State& state)
+{
+  const std::int64_t nodes = state.range(0);
+  const bool rebuild = state.range(1) != 0;
+  const auto cubes = static_cast<std::int32_t>(nodes / 8);
+  const auto side = static_cast<std::int32_t>(std::ceil(std::cbrt(static_cast<double>(cubes))));
+  const double pitch = 1.05;
+  std::vector<std::pair<std::uint64_t, std::int32_t>> order;
+  for (std::int32_t k = 0; k < cubes; ++k)
+  {
+    const std::uint64_t i = k % side, j = (k / side) % side, l = k / (side * side);
+    std::uint64_t code = 0;
+    for (int b = 0; b < 11; ++b)
+      code |= ((i >> b) & 1U) << (3 * b) | ((j >> b) & 1U) << (3 * b + 1) |
+              ((l >> b) & 1U) << (3 * b + 2);
+    order.emplace_back(code, k);
+  }
+  std::sort(order.begin(), order.end());
+  std::vector<double> x;
+  std::vector<std::int32_t> cells, body;
+  for (const auto& [code, k] : order)
+  {
+    const std::int32_t i = k % side, j = (k / side) % side, l = k / (side * side);
+    const double x0 = i * pitch, y0 = j * pitch, z0 = l * pitch;
+    const auto n0 = static_cast<std::int32_t>(x.size() / 3);
+    for (int c = 0; c < 8; ++c)
+    {
+      const int cx = (c == 1 || c == 2 || c == 5 || c == 6) ? 1 : 0;
+      const int cy = (c == 2 || c == 3 || c == 6 || c == 7) ? 1 : 0;
+      const int cz = c >= 4 ? 1 : 0;
+      x.insert(x.end(), {x0 + cx, y0 + cy, z0 + cz});
+      cells.push_back(n0 + c);
+    }
+    body.push_back((i + j + l) % 2);
+  }
+  const auto nn = static_cast<std::int32_t>(x.size() / 3);
+  const auto nc = static_cast<std::int32_t>(body.size());
+  std::vector<std::int32_t> offsets(nc + 1), node_body(nn);
+  for (std::int32_t c = 0; c <= nc; ++c)
+    offsets[c] = 8 * c;
+  for (std::int32_t c = 0; c < nc; ++c)
+    for (int j = 0; j < 8; ++j)
+      node_body[cells[8 * c + j]] = body[c];
+  const std::vector<mesh::CellType> types(nc, mesh::CellType::hexahedron8);
+  const auto faces = mesh::extract_boundary_faces(cells, offsets, types, nn);
+  contact::PenaltyContact3D contact;
+  contact.build(faces, node_body, x, 2, {{1e5, 1e5, 0.3}}, {-1, 0, 0, -1});
+  std::vector<double> u(x.size(), 0.0), f(x.size(), 0.0);
+  for (std::int32_t n = 0; n < nn; ++n)
+    if (node_body[n] == 1)
+      u[3 * n] = 0.06 * ((n / 8) % 2 == 0 ? 1 : -1);
+  double diss = 0;
+  contact.add_forces(x, u, f, diss);
+  std::int64_t toggle = 0;
+  auto move = [&]
+  {
+    const double d = (++toggle % 2) ? 0.3 : 0.0;
+    for (std::int32_t n = 0; n < nn; ++n)
+      u[3 * n + 1] = d;
+  };
+  if (rebuild)
+    for (int w = 0; w < 2; ++w) // warm: the rebuild's arrays at their full size
+    {
+      move();
+      contact.add_forces(x, u, f, diss);
+    }
+  for (auto _ : state)
+  {
+    if (rebuild)
+      move();
+    contact.add_forces(x, u, f, diss);
+    benchmark::DoNotOptimize(f.data());
+  }
+  state.counters["boundary_nodes/s"] = benchmark::Counter(
+      static_cast<double>(faces.nodes.size()) * static_cast<double>(state.iterations()),
+      benchmark::Counter::kIsRate);
+  state.counters["pairs"] = static_cast<double>(contact.stats().candidates);
+  state.counters["active"] = static_cast<double>(contact.stats().active);
+  state.counters["B/node"] =
+      static_cast<double>(contact.memory_bytes()) / static_cast<double>(faces.nodes.size());
+}
+BENCHMARK(BM_contact_3d)
     ->ArgNames({"boundary_nodes", "rebuild"})
     ->Args({10000, 0})
     ->Args({100000, 0})

@@ -158,19 +158,16 @@ void PenaltyContact3D::build(const mesh::BoundaryFaces& boundary,
   {
     std::int32_t node;
     std::array<std::int32_t, 3> tri;
-    double xi[2], tau[3];
+    double tau[3];
   };
   std::vector<Carried> carried;
   if (!u.empty())
-    for (std::size_t k = 0; k < cand_node_.size(); ++k)
-      if (cand_active_[k])
-      {
-        Carried c{node_[cand_node_[k]],
-                  {tri_[3 * cand_tri_[k]], tri_[3 * cand_tri_[k] + 1], tri_[3 * cand_tri_[k] + 2]},
-                  {cand_xi_[2 * k], cand_xi_[2 * k + 1]},
-                  {cand_tau_[3 * k], cand_tau_[3 * k + 1], cand_tau_[3 * k + 2]}};
-        carried.push_back(c);
-      }
+    for (std::size_t i = 0; i < contact_tri_.size(); ++i)
+      if (const std::int32_t t = contact_tri_[i]; t >= 0)
+        carried.push_back(
+            {node_[i],
+             {tri_[3 * t], tri_[3 * t + 1], tri_[3 * t + 2]},
+             {contact_tau_[3 * i], contact_tau_[3 * i + 1], contact_tau_[3 * i + 2]}});
   std::vector<std::uint8_t> takes_part(num_bodies, 0);
   for (int a = 0; a < num_bodies; ++a)
     for (int b = 0; b < num_bodies; ++b)
@@ -280,9 +277,8 @@ void PenaltyContact3D::build(const mesh::BoundaryFaces& boundary,
   skin_ = nt > 0 ? 0.5 * sum_edge / (3.0 * nt) : 0;
   cand_node_.clear();
   cand_tri_.clear();
-  cand_xi_.clear();
-  cand_tau_.clear();
-  cand_active_.clear();
+  contact_tri_.assign(nb, -1);
+  contact_tau_.assign(3 * static_cast<std::size_t>(nb), 0.0);
   if (!carried.empty())
   {
     std::map<std::array<std::int32_t, 3>, std::int32_t> tri_of;
@@ -292,25 +288,18 @@ void PenaltyContact3D::build(const mesh::BoundaryFaces& boundary,
       std::sort(k.begin(), k.end());
       tri_of[k] = t;
     }
-    std::vector<std::pair<std::pair<std::int32_t, std::int32_t>, std::size_t>> pairs;
-    for (std::size_t c = 0; c < carried.size(); ++c)
+    for (const auto& c : carried)
     {
-      auto k = carried[c].tri;
+      auto k = c.tri;
       std::sort(k.begin(), k.end());
       const auto it = tri_of.find(k);
-      const auto jt = std::lower_bound(node_.begin(), node_.end(), carried[c].node);
-      if (it == tri_of.end() || jt == node_.end() || *jt != carried[c].node)
+      const auto jt = std::lower_bound(node_.begin(), node_.end(), c.node);
+      if (it == tri_of.end() || jt == node_.end() || *jt != c.node)
         continue;
-      pairs.push_back({{static_cast<std::int32_t>(jt - node_.begin()), it->second}, c});
-    }
-    std::sort(pairs.begin(), pairs.end());
-    for (const auto& [key, c] : pairs)
-    {
-      cand_node_.push_back(key.first);
-      cand_tri_.push_back(key.second);
-      cand_xi_.insert(cand_xi_.end(), {carried[c].xi[0], carried[c].xi[1]});
-      cand_tau_.insert(cand_tau_.end(), {carried[c].tau[0], carried[c].tau[1], carried[c].tau[2]});
-      cand_active_.push_back(1);
+      const auto i = static_cast<std::size_t>(jt - node_.begin());
+      contact_tri_[i] = it->second;
+      for (int d = 0; d < 3; ++d)
+        contact_tau_[3 * i + d] = c.tau[d];
     }
   }
   built_ = false;
@@ -328,24 +317,36 @@ void PenaltyContact3D::rebuild(std::span<const double> x0, std::span<const doubl
   auto Xb = [&](std::int32_t bidx) { return &x_build_[3 * static_cast<std::size_t>(bidx)]; };
   // Bin the triangles' boxes, grown by the skin, on a hashed grid of cells
   // at least as large as a box (counting sort: linear in the boundary).
-  const double h = max_edge_ + 2 * skin_;
+  // Cells as large as the largest grown box (so that a box overlaps at
+  // most 2 cells along each axis).
+  double ext = 0;
+  for (std::int32_t t = 0; t < nt; ++t)
+    for (int d = 0; d < 3; ++d)
+    {
+      const double a = Xb(tri_bidx_[3 * t])[d], b = Xb(tri_bidx_[3 * t + 1])[d],
+                   c = Xb(tri_bidx_[3 * t + 2])[d];
+      ext = std::max(ext, std::max({a, b, c}) - std::min({a, b, c}));
+    }
+  const double h = ext + 2 * skin_;
   double lo[3] = {1e300, 1e300, 1e300};
   for (std::int32_t i = 0; i < nb; ++i)
     for (int d = 0; d < 3; ++d)
       lo[d] = std::min(lo[d], x_build_[3 * i + d]);
   for (double& v : lo)
     v -= 2 * skin_ + h;
+  // About two buckets per boundary node: an occupied cell holds several
+  // nodes, so collisions are rare and only add candidates the box test drops.
   std::size_t table = 16;
-  while (table < 2 * static_cast<std::size_t>(nt))
+  while (table < 2 * static_cast<std::size_t>(nb))
     table *= 2;
   const std::uint64_t mask = table - 1;
-  keys_.clear();
-  key_tri_.clear();
   auto cell = [&](double v, int d)
   { return static_cast<std::int64_t>(std::floor((v - lo[d]) / h)); };
+  // Each triangle's box grown by the skin (6 floats per triangle, rounded
+  // outwards below): the cheap test before the exact distance; and the
+  // range of grid cells it overlaps (at most 2 per axis).
+  box_.resize(6 * static_cast<std::size_t>(nt));
   for (std::int32_t t = 0; t < nt; ++t)
-  {
-    std::int64_t c0[3], c1[3];
     for (int d = 0; d < 3; ++d)
     {
       double a = 1e300, b = -1e300;
@@ -355,25 +356,35 @@ void PenaltyContact3D::rebuild(std::span<const double> x0, std::span<const doubl
         a = std::min(a, v);
         b = std::max(b, v);
       }
-      c0[d] = cell(a - skin_, d);
-      c1[d] = cell(b + skin_, d);
+      box_[6 * t + d] = std::nextafter(static_cast<float>(a - skin_), -1e30f);
+      box_[6 * t + 3 + d] = std::nextafter(static_cast<float>(b + skin_), 1e30f);
     }
-    for (auto ix = c0[0]; ix <= c1[0]; ++ix)
-      for (auto iy = c0[1]; iy <= c1[1]; ++iy)
-        for (auto iz = c0[2]; iz <= c1[2]; ++iz)
-        {
-          keys_.push_back(cell_hash(ix, iy, iz, mask));
-          key_tri_.push_back(t);
-        }
-  }
+  // Counting sort in two passes over the triangles (count, then place): the
+  // table holds only triangle indices.
   bucket_off_.assign(table + 1, 0);
-  for (auto k : keys_)
-    ++bucket_off_[k + 1];
+  // The cells a triangle's box overlaps, from its stored (float) box: the
+  // same in both passes.
+  auto for_cells = [&](std::int32_t t, auto&& fn)
+  {
+    const float* bx = &box_[6 * static_cast<std::size_t>(t)];
+    std::int64_t r[6];
+    for (int d = 0; d < 3; ++d)
+    {
+      r[d] = cell(static_cast<double>(bx[d]), d);
+      r[3 + d] = cell(static_cast<double>(bx[3 + d]), d);
+    }
+    for (auto ix = r[0]; ix <= r[3]; ++ix)
+      for (auto iy = r[1]; iy <= r[4]; ++iy)
+        for (auto iz = r[2]; iz <= r[5]; ++iz)
+          fn(cell_hash(ix, iy, iz, mask));
+  };
+  for (std::int32_t t = 0; t < nt; ++t)
+    for_cells(t, [&](std::uint64_t k) { ++bucket_off_[k + 1]; });
   std::partial_sum(bucket_off_.begin(), bucket_off_.end(), bucket_off_.begin());
-  bucket_tri_.resize(keys_.size());
+  bucket_tri_.resize(bucket_off_.back());
   fill_.assign(bucket_off_.begin(), bucket_off_.end() - 1);
-  for (std::size_t e = 0; e < keys_.size(); ++e)
-    bucket_tri_[fill_[keys_[e]]++] = key_tri_[e];
+  for (std::int32_t t = 0; t < nt; ++t)
+    for_cells(t, [&](std::uint64_t k) { bucket_tri_[fill_[k]++] = t; });
 
   new_node_.clear();
   new_tri_.clear();
@@ -383,9 +394,16 @@ void PenaltyContact3D::rebuild(std::span<const double> x0, std::span<const doubl
     const double* p = Xb(i);
     const auto key = cell_hash(cell(p[0], 0), cell(p[1], 1), cell(p[2], 2), mask);
     local_.clear();
+    // The float boxes are rounded outwards (one ulp) and compared with the
+    // point in double: a coarse filter that never drops a pair within the skin.
     for (std::int32_t k = bucket_off_[key]; k < bucket_off_[key + 1]; ++k)
     {
       const std::int32_t t = bucket_tri_[k];
+      const float* bx = &box_[6 * static_cast<std::size_t>(t)];
+      auto D = [](float v) { return static_cast<double>(v); };
+      if (p[0] < D(bx[0]) || p[0] > D(bx[3]) || p[1] < D(bx[1]) || p[1] > D(bx[4]) ||
+          p[2] < D(bx[2]) || p[2] > D(bx[5]))
+        continue;
       if (pair_law_[node_body_[i] * num_bodies_ + tri_body_[t]] < 0)
         continue;
       const std::int32_t* bi = &tri_bidx_[3 * t];
@@ -403,30 +421,8 @@ void PenaltyContact3D::rebuild(std::span<const double> x0, std::span<const doubl
       new_tri_.push_back(t);
     }
   }
-  // Carry the state of pairs that stay in the list.
-  new_xi_.assign(2 * new_node_.size(), 0.0);
-  new_tau_.assign(3 * new_node_.size(), 0.0);
-  new_active_.assign(new_node_.size(), 0);
-  std::size_t o = 0;
-  for (std::size_t k = 0; k < new_node_.size(); ++k)
-  {
-    while (o < cand_node_.size() && (cand_node_[o] < new_node_[k] ||
-                                     (cand_node_[o] == new_node_[k] && cand_tri_[o] < new_tri_[k])))
-      ++o;
-    if (o < cand_node_.size() && cand_node_[o] == new_node_[k] && cand_tri_[o] == new_tri_[k])
-    {
-      new_xi_[2 * k] = cand_xi_[2 * o];
-      new_xi_[2 * k + 1] = cand_xi_[2 * o + 1];
-      for (int d = 0; d < 3; ++d)
-        new_tau_[3 * k + d] = cand_tau_[3 * o + d];
-      new_active_[k] = cand_active_[o];
-    }
-  }
   cand_node_.swap(new_node_);
   cand_tri_.swap(new_tri_);
-  cand_xi_.swap(new_xi_);
-  cand_tau_.swap(new_tau_);
-  cand_active_.swap(new_active_);
   stats_.candidates = static_cast<std::int64_t>(cand_node_.size());
   built_ = true;
 }
@@ -476,8 +472,7 @@ double PenaltyContact3D::add_forces(std::span<const double> x0, std::span<const 
     const std::int32_t ns = node_[i];
     if (static_cast<std::size_t>(ns) < excluded_.size() && excluded_[ns])
     {
-      for (std::size_t k = k0; k < k1; ++k)
-        cand_active_[k] = 0;
+      contact_tri_[i] = -1;
       k0 = k1;
       continue;
     }
@@ -488,9 +483,8 @@ double PenaltyContact3D::add_forces(std::span<const double> x0, std::span<const 
     {
       TriGeo now, prev;
     };
-    auto geometry = [&](std::size_t k)
+    auto geometry_of = [&](std::int32_t t)
     {
-      const std::int32_t t = cand_tri_[k];
       double a[3], b[3], c[3];
       Xn(tri_[3 * t], a);
       Xn(tri_[3 * t + 1], b);
@@ -503,26 +497,25 @@ double PenaltyContact3D::add_forces(std::span<const double> x0, std::span<const 
                        &x_prev_[3 * static_cast<std::size_t>(bi[2])]);
       return q;
     };
+    auto geometry = [&](std::size_t k) { return geometry_of(cand_tri_[k]); };
     constexpr double slide_tolerance = 1e-3;
     auto behind = [&](const TriGeo& q) {
       return q.ok && q.g < -1e-12 * q.h && q.g > -0.5 * q.h && inside(q.b1, q.b2, slide_tolerance);
     };
-    std::size_t prev = nk;
-    for (std::size_t k = k0; k < k1; ++k)
-      if (cand_active_[k])
-        prev = k;
-    std::size_t best = nk;
+    // The contact of the previous step (its triangle), and the one chosen
+    // now: a triangle index, -1 for none.
+    const std::int32_t tp = contact_tri_[i];
+    std::int32_t best = -1;
     double tau_old[3] = {0, 0, 0};
     double start[2] = {0, 0}; // barycentric coordinates where the slip of this step starts
     Geo q{};
-    if (prev != nk)
+    if (tp >= 0)
     {
-      const Geo qp = geometry(prev);
+      const Geo qp = geometry_of(tp);
       if (behind(qp.now))
-        best = prev, q = qp;
+        best = tp, q = qp;
       else
       {
-        const std::int32_t tp = cand_tri_[prev];
         double best_depth = std::numeric_limits<double>::max();
         for (std::size_t k = k0; k < k1; ++k)
         {
@@ -536,19 +529,20 @@ double PenaltyContact3D::add_forces(std::span<const double> x0, std::span<const 
           const Geo qk = geometry(k);
           if (qk.now.ok && qp.now.ok && dot3(qk.now.n, qp.now.n) > 0.866 && behind(qk.now) &&
               -qk.now.g < best_depth)
-            best = k, q = qk, best_depth = -qk.now.g;
+            best = tk, q = qk, best_depth = -qk.now.g;
         }
-        if (best == nk && qp.now.ok && qp.now.g < -1e-12 * qp.now.h && qp.now.g > -0.5 * qp.now.h &&
+        if (best < 0 && qp.now.ok && qp.now.g < -1e-12 * qp.now.h && qp.now.g > -0.5 * qp.now.h &&
             inside(qp.now.b1, qp.now.b2, 0.5))
-          best = prev, q = qp;
+          best = tp, q = qp;
       }
-      if (best != nk)
+      if (best >= 0)
+      {
         for (int d = 0; d < 3; ++d)
-          tau_old[d] = cand_tau_[3 * prev + d];
-      if (best != nk)
+          tau_old[d] = contact_tau_[3 * static_cast<std::size_t>(i) + d];
         start[0] = q.prev.b1, start[1] = q.prev.b2;
+      }
     }
-    if (best == nk)
+    if (best < 0)
     {
       double first = std::numeric_limits<double>::max();
       double best_depth = std::numeric_limits<double>::max();
@@ -560,7 +554,8 @@ double PenaltyContact3D::add_forces(std::span<const double> x0, std::span<const 
         if (first_call_)
         {
           if (-qk.now.g < best_depth)
-            best = k, q = qk, best_depth = -qk.now.g, start[0] = qk.now.b1, start[1] = qk.now.b2;
+            best = cand_tri_[k], q = qk, best_depth = -qk.now.g, start[0] = qk.now.b1,
+            start[1] = qk.now.b2;
           continue;
         }
         if (!qk.prev.ok || qk.prev.g < -1e-12 * qk.prev.h)
@@ -570,22 +565,19 @@ double PenaltyContact3D::add_forces(std::span<const double> x0, std::span<const 
         const double c1 = qk.prev.b1 + t * (qk.now.b1 - qk.prev.b1);
         const double c2 = qk.prev.b2 + t * (qk.now.b2 - qk.prev.b2);
         if (inside(c1, c2, 1e-9) && t < first)
-          best = k, q = qk, first = t, start[0] = qk.prev.b1, start[1] = qk.prev.b2;
+          best = cand_tri_[k], q = qk, first = t, start[0] = qk.prev.b1, start[1] = qk.prev.b2;
       }
     }
-    for (std::size_t k = k0; k < k1; ++k)
-      if (k != best)
-      {
-        cand_active_[k] = 0;
-        for (int d = 0; d < 3; ++d)
-          cand_tau_[3 * k + d] = 0;
-      }
     k0 = k1;
-    if (best == nk)
+    contact_tri_[i] = best;
+    if (best < 0)
+    {
+      for (int d = 0; d < 3; ++d)
+        contact_tau_[3 * static_cast<std::size_t>(i) + d] = 0;
       continue;
-    const std::size_t k = best;
+    }
     const TriGeo& g = q.now;
-    const std::int32_t t = cand_tri_[k];
+    const std::int32_t t = best;
     const ContactLaw& law = laws_[pair_law_[node_body_[i] * num_bodies_ + tri_body_[t]]];
     const double A = node_area_[i];
     const double p = law.normal_penalty * (-g.g);
@@ -596,16 +588,16 @@ double PenaltyContact3D::add_forces(std::span<const double> x0, std::span<const 
       // plane (its magnitude kept), plus the elastic slip of this step: the
       // motion of the projection over the triangle since the start point.
       const double tn = dot3(tau_old, g.n);
-      double tp[3], mag_old = std::sqrt(dot3(tau_old, tau_old));
+      double tq[3], mag_old = std::sqrt(dot3(tau_old, tau_old));
       for (int d = 0; d < 3; ++d)
-        tp[d] = tau_old[d] - tn * g.n[d];
-      const double mag_p = std::sqrt(dot3(tp, tp));
+        tq[d] = tau_old[d] - tn * g.n[d];
+      const double mag_p = std::sqrt(dot3(tq, tq));
       if (mag_p > 0)
-        for (double& v : tp)
+        for (double& v : tq)
           v *= mag_old / mag_p;
       double trial[3];
       for (int d = 0; d < 3; ++d)
-        trial[d] = tp[d] + law.tangential_penalty *
+        trial[d] = tq[d] + law.tangential_penalty *
                                ((g.b1 - start[0]) * g.e1[d] + (g.b2 - start[1]) * g.e2[d]);
       const double mag = std::sqrt(dot3(trial, trial));
       const double limit = law.friction * p;
@@ -619,11 +611,8 @@ double PenaltyContact3D::add_forces(std::span<const double> x0, std::span<const 
         for (int d = 0; d < 3; ++d)
           tau[d] = trial[d];
     }
-    cand_active_[k] = 1;
-    cand_xi_[2 * k] = std::clamp(g.b1, 0.0, 1.0);
-    cand_xi_[2 * k + 1] = std::clamp(g.b2, 0.0, 1.0);
     for (int d = 0; d < 3; ++d)
-      cand_tau_[3 * k + d] = tau[d];
+      contact_tau_[3 * static_cast<std::size_t>(i) + d] = tau[d];
     ++active;
     energy += A * 0.5 * p * (-g.g);
     if (law.tangential_penalty > 0)
@@ -696,9 +685,8 @@ std::size_t PenaltyContact3D::memory_bytes() const
   auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   return b(tri_) + b(tri_bidx_) + b(tri_body_) + b(node_) + b(node_body_) + b(node_area_) +
          b(node_law_alpha_) + b(node_tri_off_) + b(node_tri_) + b(cand_node_) + b(cand_tri_) +
-         b(cand_xi_) + b(cand_tau_) + b(cand_active_) + b(x_build_) + b(x_prev_) + b(keys_) +
-         b(key_tri_) + b(bucket_off_) + b(bucket_tri_) + b(fill_) + b(local_) + b(new_node_) +
-         b(new_tri_) + b(new_xi_) + b(new_tau_) + b(new_active_);
+         b(contact_tri_) + b(contact_tau_) + b(x_build_) + b(x_prev_) + b(bucket_off_) +
+         b(bucket_tri_) + b(box_) + b(fill_) + b(local_) + b(new_node_) + b(new_tri_);
 }
 
 } // namespace fdem::contact

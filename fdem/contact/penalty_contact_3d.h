@@ -67,24 +67,21 @@ private:
   std::vector<double> node_area_; ///< tributary area, mm^2
   std::vector<double> node_law_alpha_;
   std::vector<std::int32_t> node_tri_off_, node_tri_; ///< triangles around each node
-  // Verlet list (boundary node, triangle), sorted, with the contact state:
-  // the barycentric coordinates (of nodes 1 and 2) of the previous
-  // projection, and the tangential traction (3 components).
+  // Verlet list (boundary node, triangle), sorted by node then triangle.
   std::vector<std::int32_t> cand_node_, cand_tri_;
-  std::vector<double> cand_xi_;  ///< 2 per pair
-  std::vector<double> cand_tau_; ///< 3 per pair
-  std::vector<std::uint8_t> cand_active_;
+  // The contact state per boundary node (a node touches at most one
+  // triangle): its triangle (-1: none) and tangential traction.
+  std::vector<std::int32_t> contact_tri_;
+  std::vector<double> contact_tau_;      ///< 3 per boundary node
   std::vector<double> x_build_, x_prev_; ///< 3 per boundary node
   bool first_call_ = true;
   std::span<const std::uint8_t> excluded_;
   double skin_ = 0, max_edge_ = 0;
   bool built_ = false;
   ContactStats stats_;
-  std::vector<std::uint64_t> keys_;
-  std::vector<std::int32_t> key_tri_, bucket_off_, bucket_tri_, fill_, local_;
+  std::vector<std::int32_t> bucket_off_, bucket_tri_, fill_, local_;
+  std::vector<float> box_; ///< grown box (lo, hi) per triangle, rounded outwards
   std::vector<std::int32_t> new_node_, new_tri_;
-  std::vector<double> new_xi_, new_tau_;
-  std::vector<std::uint8_t> new_active_;
 };
 
 } // namespace fdem::contact
