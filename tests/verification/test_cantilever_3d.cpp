@@ -139,7 +139,7 @@ end = {t_end:.17g}
   const model::Model model = model::read_model(dir / "beam.toml");
   const auto& probe = model.probes.at(0);
   EXPECT_LT(probe.distance, 1e-9) << "the tip probe must sit on a node of the axis";
-  solver::ExplicitSolver solver(model, 2);
+  solver::ExplicitSolver solver(model, 1);
   const std::size_t dof = 3 * static_cast<std::size_t>(probe.node) + 2;
   VibrationResult r;
   r.nz = nz;
