@@ -30,12 +30,28 @@ int code(fdem::ExitCode c)
 void print_model_summary(const fdem::model::Model& m, const fdem::solver::ExplicitSolver& s)
 {
   const auto& st = s.stable_step();
+  // 2D: "N triangles"; 3D: the count of each cell type ("N wedge6, M hexahedron8").
+  std::string cells = std::to_string(m.mesh.num_cells()) + " triangles";
+  if (m.mesh.gdim == 3)
+  {
+    cells.clear();
+    for (const auto t : {fdem::mesh::CellType::tetrahedron4, fdem::mesh::CellType::wedge6,
+                         fdem::mesh::CellType::hexahedron8})
+    {
+      std::int32_t n = 0;
+      for (std::int32_t c = 0; c < m.mesh.num_cells(); ++c)
+        n += m.mesh.type_of(c) == t ? 1 : 0;
+      if (n > 0)
+        cells +=
+            (cells.empty() ? "" : ", ") + std::to_string(n) + " " + fdem::mesh::cell_type_name(t);
+    }
+  }
   std::fprintf(stderr,
-               "fdem %s: %s\n  mesh %s: %d nodes, %d triangles, %zu parts\n"
+               "fdem %s: %s\n  mesh %s: %d nodes, %s, %zu parts\n"
                "  stable dt %.4g s (element %d, effective length %.4g mm, wave speed %.4g mm/s); "
                "dt used %.4g s\n  end time %.4g s: about %.0f steps\n",
                fdem::version, m.title.c_str(), m.mesh.source.c_str(), m.mesh.num_nodes(),
-               m.mesh.num_cells(), m.sections.size(), st.dt, st.cell, st.length, st.wave_speed,
+               cells.c_str(), m.sections.size(), st.dt, st.cell, st.length, st.wave_speed,
                s.next_dt(), m.time.end, std::ceil(m.time.end / s.next_dt()));
 }
 } // namespace

@@ -98,6 +98,14 @@ RunSummary run(const model::Model& model, const RunOptions& options)
   // The solver first: bad input (an inverted element, a step above the
   // stable limit) must fail before earlier results are touched.
   solver::ExplicitSolver solver(model, options.threads);
+  // The bonded interfaces of the model's dimension (the 2D and 3D sets have
+  // the same interface).
+  auto with_bonds = [&solver](auto&& fn)
+  {
+    if (solver.dim() == 3)
+      return fn(solver.bonds_3d());
+    return fn(solver.bonds());
+  };
   std::filesystem::create_directories(options.out_dir);
   // Remove the results of an earlier run so that nothing stale looks current.
   for (const char* f : {"results.xdmf", "results_bonds.xdmf", "results.h5", "history.csv",
@@ -127,16 +135,19 @@ RunSummary run(const model::Model& model, const RunOptions& options)
     // the fracture energy of each bonded interface.
     std::string e = "step,time,dt,kinetic,strain,contact,dissipated,external_work,energy_error,"
                     "damping,friction,fracture,topology,plastic";
-    const auto& bonds = solver.bonds();
-    std::vector<std::string> seen;
-    for (std::size_t k = 0; k < bonds.num_interfaces(); ++k)
-    {
-      std::string name = csv_name(bonds.name(k));
-      if (std::find(seen.begin(), seen.end(), name) != seen.end())
-        name += fmt::format("#{}", k);
-      seen.push_back(name);
-      e += ",fracture." + name;
-    }
+    with_bonds(
+        [&](const auto& bonds)
+        {
+          std::vector<std::string> seen;
+          for (std::size_t k = 0; k < bonds.num_interfaces(); ++k)
+          {
+            std::string name = csv_name(bonds.name(k));
+            if (std::find(seen.begin(), seen.end(), name) != seen.end())
+              name += fmt::format("#{}", k);
+            seen.push_back(name);
+            e += ",fracture." + name;
+          }
+        });
     energy.write(e + "\n");
   }
 
@@ -196,6 +207,19 @@ RunSummary run(const model::Model& model, const RunOptions& options)
       if (want_e)
         xdmf.cell_tensor("strain", eps);
     }
+    if (solver.dim() == 3 && solver.solids().has_failure())
+    {
+      // The intra-ply failure state per cell: the mean softening of its
+      // points, failed when all have failed, the mode of its first yield.
+      const auto nc = static_cast<std::size_t>(solver.element_set().size());
+      cell_a.assign(nc, 0.0);
+      cell_b.assign(nc, 0.0);
+      cell_c.assign(nc, 0.0);
+      solver.solids().cell_failure(cell_a, cell_b, cell_c);
+      xdmf.cell_scalar("softening", cell_a);
+      xdmf.cell_scalar("failed", cell_b);
+      xdmf.cell_scalar("failure_mode", cell_c);
+    }
     if (solver.elements().has_failure())
     {
       // The intra-ply failure state per cell.
@@ -226,26 +250,29 @@ RunSummary run(const model::Model& model, const RunOptions& options)
         xdmf.cell_scalar("fragment", cell_a);
       }
     }
-    if (!solver.bonds().empty())
-    {
-      // The bond map: every bond at its node's current position.
-      const auto& b = solver.bonds();
-      const auto bn = b.bond_nodes();
-      std::vector<double> xb(2 * bn.size()), iface(bn.size()), mix(bn.size());
-      for (std::size_t i = 0; i < bn.size(); ++i)
-      {
-        for (int d = 0; d < 2; ++d)
-          xb[2 * i + d] = solver.coordinates()[2 * bn[i] + d] + u_n[2 * bn[i] + d];
-        iface[i] = b.bond_interface()[i];
-        mix[i] = std::min(b.mixity()[i], 1e6);
-      }
-      xdmf.begin_point_frame(solver.station_time(), solver.station_step(), xb);
-      xdmf.point_scalar("damage", b.damage());
-      xdmf.point_scalar("normal_opening", b.normal_opening());
-      xdmf.point_scalar("shear_opening", b.shear_opening());
-      xdmf.point_scalar("mode_mixity", mix);
-      xdmf.point_scalar("interface", iface);
-    }
+    with_bonds(
+        [&](const auto& b)
+        {
+          if (b.empty())
+            return;
+          // The bond map: every bond at its node's current position.
+          const int gd = solver.dim();
+          const auto bn = b.bond_nodes();
+          std::vector<double> xb(gd * bn.size()), iface(bn.size()), mix(bn.size());
+          for (std::size_t i = 0; i < bn.size(); ++i)
+          {
+            for (int d = 0; d < gd; ++d)
+              xb[gd * i + d] = solver.coordinates()[gd * bn[i] + d] + u_n[gd * bn[i] + d];
+            iface[i] = b.bond_interface()[i];
+            mix[i] = std::min(b.mixity()[i], 1e6);
+          }
+          xdmf.begin_point_frame(solver.station_time(), solver.station_step(), xb, gd);
+          xdmf.point_scalar("damage", b.damage());
+          xdmf.point_scalar("normal_opening", b.normal_opening());
+          xdmf.point_scalar("shear_opening", b.shear_opening());
+          xdmf.point_scalar("mode_mixity", mix);
+          xdmf.point_scalar("interface", iface);
+        });
     xdmf.end_frame();
     ++sum.frames;
     return true;
@@ -261,8 +288,12 @@ RunSummary run(const model::Model& model, const RunOptions& options)
         solver.station_step(), solver.station_time(), solver.last_dt(), e.kinetic, e.strain,
         e.contact, e.dissipated, e.external_work, e.error(), e.damping, e.friction, e.fracture,
         e.topology, e.plastic);
-    for (const double d : solver.bonds().dissipated())
-      erow += fmt::format(",{:.12g}", d);
+    with_bonds(
+        [&](const auto& b)
+        {
+          for (const double d : b.dissipated())
+            erow += fmt::format(",{:.12g}", d);
+        });
     energy.write(erow + "\n");
     std::string row = fmt::format("{},{:.12g}", solver.station_step(), solver.station_time());
     const auto a = solver.acceleration();
@@ -434,12 +465,17 @@ RunSummary run(const model::Model& model, const RunOptions& options)
   j["history_rows"] = sum.history_rows;
   j["memory_bytes"] = solver.memory_bytes();
   j["critical_element"] = solver.stable_step().cell;
-  if (!solver.bonds().empty())
-  {
-    const auto& b = solver.bonds().stats();
-    j["bonds"] = {
-        {"total", b.bonds}, {"intact", b.intact}, {"softening", b.softening}, {"failed", b.failed}};
-  }
+  with_bonds(
+      [&](const auto& bonds)
+      {
+        if (bonds.empty())
+          return;
+        const auto& b = bonds.stats();
+        j["bonds"] = {{"total", b.bonds},
+                      {"intact", b.intact},
+                      {"softening", b.softening},
+                      {"failed", b.failed}};
+      });
   if (solver.has_contact())
     j["contact"] = {{"candidates", solver.contact_stats().candidates},
                     {"active", solver.contact_stats().active},

@@ -10,6 +10,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 namespace fdem::element
 {
@@ -183,6 +184,198 @@ double solid_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __rest
         f[3 * static_cast<std::size_t>(n[a]) + i] += fe[i][a];
   }
   return energy;
+}
+
+/// What the failure kernel needs besides the geometry.
+struct FailureContext
+{
+  const Solid3D::FailureData* fd = nullptr;
+  Solid3D::FailureState* st = nullptr;
+  const double* lc = nullptr;         ///< per cell, fibre and matrix
+  const std::int32_t* cell = nullptr; ///< global cell of each element of the group
+  std::int64_t gp0 = 0;               ///< the group's first point
+  double dissipation = 0;
+  std::int32_t bad = -1;
+  double bad_stress[6] = {};
+};
+
+/// As solid_forces, with the Hoffman model of paper section 6 at every
+/// integration point: points that never yielded are checked in global axes
+/// (Pg, pg); the others, and those beyond the surface, go through the 3D
+/// return in material axes (the Green-Lagrange or small strain rotated by
+/// T about z, the stress rotated back by T^T).
+template <int NPC, int NGP, bool FINITE, bool ENERGY>
+double solid_forces_failure(std::int32_t e0, std::int32_t e1, const std::int32_t* __restrict conn,
+                            const double* __restrict geom, const std::int32_t* __restrict section,
+                            const double* __restrict ctab, const double* __restrict u,
+                            double* __restrict f, FailureContext& ctx)
+{
+  constexpr int G = 3 * NPC + 1;
+  double energy = 0;
+  for (std::int32_t e = e0; e < e1; ++e)
+  {
+    const std::int32_t* n = conn + static_cast<std::size_t>(e) * NPC;
+    double ue[3][NPC];
+    for (int a = 0; a < NPC; ++a)
+      for (int i = 0; i < 3; ++i)
+        ue[i][a] = u[3 * static_cast<std::size_t>(n[a]) + i];
+    const double* c = ctab + 13 * section[e];
+    const Solid3D::FailureData& d = ctx.fd[section[e]];
+    double fe[3][NPC] = {};
+    for (int q = 0; q < NGP; ++q)
+    {
+      const double* g = geom + (static_cast<std::size_t>(e) * NGP + q) * G;
+      double H[3][3];
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+        {
+          double sum = 0;
+          for (int a = 0; a < NPC; ++a)
+            sum += ue[i][a] * g[j * NPC + a];
+          H[i][j] = sum;
+        }
+      double E[6] = {H[0][0],           H[1][1],           H[2][2],
+                     H[0][1] + H[1][0], H[1][2] + H[2][1], H[0][2] + H[2][0]};
+      if constexpr (FINITE)
+      {
+        double HtH[3][3];
+        for (int i = 0; i < 3; ++i)
+          for (int j = i; j < 3; ++j)
+            HtH[i][j] = H[0][i] * H[0][j] + H[1][i] * H[1][j] + H[2][i] * H[2][j];
+        E[0] += 0.5 * HtH[0][0];
+        E[1] += 0.5 * HtH[1][1];
+        E[2] += 0.5 * HtH[2][2];
+        E[3] += HtH[0][1];
+        E[4] += HtH[1][2];
+        E[5] += HtH[0][2];
+      }
+      double S[6];
+      stress_from(c, E, S);
+      const double w = g[3 * NPC];
+      double we =
+          0.5 * w *
+          (S[0] * E[0] + S[1] * E[1] + S[2] * E[2] + S[3] * E[3] + S[4] * E[4] + S[5] * E[5]);
+      if (d.enabled)
+      {
+        const std::int64_t p = ctx.gp0 + static_cast<std::int64_t>(e) * NGP + q;
+        auto& st = *ctx.st;
+        bool check = st.kappa_u[p] != 0;
+        if (!check)
+        {
+          double ps[6] = {};
+          for (int i = 0; i < 6; ++i)
+            for (int j = 0; j < 6; ++j)
+              ps[i] += d.Pg[6 * i + j] * S[j];
+          double phi = 0;
+          for (int i = 0; i < 6; ++i)
+            phi += 0.5 * S[i] * ps[i] + d.pg[i] * S[i];
+          check = phi > 1;
+        }
+        if (check)
+        {
+          // Material axes.
+          double em[6] = {};
+          for (int i = 0; i < 6; ++i)
+            for (int j = 0; j < 6; ++j)
+              em[i] += d.T[6 * i + j] * E[j];
+          if (st.kappa_u[p] == 0)
+          {
+            // First yield: the mode and the softening of this point.
+            double sm[6] = {};
+            for (int i = 0; i < 6; ++i)
+              for (int j = 0; j < 6; ++j)
+                sm[i] += d.Cm[6 * i + j] * em[j];
+            const auto mode = material::failure_mode_3d(d.h, sm);
+            const bool fibre = mode == material::FailureMode::fibre;
+            const double lc = ctx.lc[2 * static_cast<std::size_t>(ctx.cell[e]) + (fibre ? 0 : 1)];
+            const auto soft = material::softening_for(fibre ? d.ft_fibre : d.ft_matrix,
+                                                      fibre ? d.Gf_fibre : d.Gf_matrix, lc);
+            st.mode[p] = static_cast<std::uint8_t>(mode);
+            st.kappa_u[p] = soft.kappa_u;
+          }
+          const bool fibre = st.mode[p] == static_cast<std::uint8_t>(material::FailureMode::fibre);
+          const material::Softening soft{fibre ? d.ft_fibre : d.ft_matrix, st.kappa_u[p]};
+          material::PlasticState3D ps;
+          std::copy_n(&st.eps_p[6 * p], 6, ps.eps_p);
+          ps.kappa = st.kappa[p];
+          double sm[6];
+          const auto r = material::hoffman_return_3d(d.h, d.Cm, soft, em, ps, sm);
+          if (!r.converged)
+          {
+            if (ctx.bad < 0)
+            {
+              ctx.bad = ctx.cell[e];
+              std::copy_n(sm, 6, ctx.bad_stress);
+            }
+          }
+          else
+          {
+            std::copy_n(ps.eps_p, 6, &st.eps_p[6 * p]);
+            st.kappa[p] = ps.kappa;
+            if (r.failed)
+              st.failed[p] = 1;
+            ctx.dissipation += w * r.dissipation;
+            for (int i = 0; i < 6; ++i)
+            {
+              double sg = 0;
+              for (int j = 0; j < 6; ++j)
+                sg += d.T[6 * j + i] * sm[j];
+              S[i] = sg;
+            }
+            double ee = 0;
+            for (int i = 0; i < 6; ++i)
+              ee += sm[i] * (em[i] - ps.eps_p[i]);
+            we = 0.5 * w * ee;
+          }
+        }
+      }
+      if constexpr (ENERGY)
+        energy += we;
+      const double St[3][3] = {{S[0], S[3], S[5]}, {S[3], S[1], S[4]}, {S[5], S[4], S[2]}};
+      double P[3][3];
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+        {
+          double pv = St[i][j];
+          if constexpr (FINITE)
+            pv += H[i][0] * St[0][j] + H[i][1] * St[1][j] + H[i][2] * St[2][j];
+          P[i][j] = w * pv;
+        }
+      for (int i = 0; i < 3; ++i)
+        for (int a = 0; a < NPC; ++a)
+          fe[i][a] += P[i][0] * g[a] + P[i][1] * g[NPC + a] + P[i][2] * g[2 * NPC + a];
+    }
+    for (int a = 0; a < NPC; ++a)
+      for (int i = 0; i < 3; ++i)
+        f[3 * static_cast<std::size_t>(n[a]) + i] += fe[i][a];
+  }
+  return energy;
+}
+
+using FailureKernel = double (*)(std::int32_t, std::int32_t, const std::int32_t*, const double*,
+                                 const std::int32_t*, const double*, const double*, double*,
+                                 FailureContext&);
+
+template <int NPC, int NGP> FailureKernel pick_failure(bool finite, bool energy)
+{
+  if (finite)
+    return energy ? solid_forces_failure<NPC, NGP, true, true>
+                  : solid_forces_failure<NPC, NGP, true, false>;
+  return energy ? solid_forces_failure<NPC, NGP, false, true>
+                : solid_forces_failure<NPC, NGP, false, false>;
+}
+
+FailureKernel failure_kernel_for(CellType t, bool finite, bool energy)
+{
+  switch (t)
+  {
+  case CellType::tetrahedron4:
+    return pick_failure<4, 1>(finite, energy);
+  case CellType::wedge6:
+    return pick_failure<6, 2>(finite, energy);
+  default:
+    return pick_failure<8, 8>(finite, energy);
+  }
 }
 
 /// Forces of affine wedges (top triangle = bottom triangle translated, so
@@ -448,6 +641,10 @@ void Solid3D::build(std::span<const double> x, std::span<const std::int32_t> cel
     ctab_.insert(ctab_.end(), {C[0], C[1], C[2], C[3], C[7], C[8], C[9], C[14], C[15], C[21], C[28],
                                C[29], C[35]});
   }
+  // Sections with a failure model use the general kernels (with state per
+  // integration point).
+  const bool any_failure = std::any_of(sections_.begin(), sections_.end(),
+                                       [](const Section& sec) { return sec.failure.enabled; });
   // Group the cells by type.
   groups_.clear();
   volume_.assign(num_cells_, 0.0);
@@ -555,7 +752,7 @@ void Solid3D::build(std::span<const double> x, std::span<const std::int32_t> cel
               {size, std::abs(X(1, d) - X(0, d)), std::abs(X(2, d) - X(0, d)), std::abs(v0)});
           dev = std::max({dev, std::abs(X(4, d) - X(1, d) - v0), std::abs(X(5, d) - X(2, d) - v0)});
         }
-        Group& to = affine_wedges && dev <= 1e-10 * size ? aff : gen;
+        Group& to = affine_wedges && !any_failure && dev <= 1e-10 * size ? aff : gen;
         to.cell.push_back(grp.cell[e]);
         to.section.push_back(grp.section[e]);
         to.conn.insert(to.conn.end(), n, n + npc);
@@ -616,19 +813,217 @@ void Solid3D::build(std::span<const double> x, std::span<const std::int32_t> cel
     groups_.push_back(std::move(grp));
   }
   std::int32_t counted = 0;
-  for (const auto& g : groups_)
+  std::int64_t gp = 0;
+  for (auto& g : groups_)
+  {
     counted += static_cast<std::int32_t>(g.cell.size());
+    g.gp_offset = gp;
+    gp += static_cast<std::int64_t>(g.cell.size()) * g.ngp;
+  }
   if (counted != num_cells_)
     throw InputError(fmt::format("{}: {} cells are not 3D cells (tetrahedra, wedges, hexahedra)",
                                  source, num_cells_ - counted));
+  build_failure(x, source);
+}
+
+void Solid3D::build_failure(std::span<const double> x, const std::string& source)
+{
+  fdata_.assign(sections_.size(), {});
+  has_failure_ = false;
+  state_ = {};
+  lc_.clear();
+  bad_return_.clear();
+  for (std::size_t k = 0; k < sections_.size(); ++k)
+  {
+    const auto& sf = sections_[k].failure;
+    if (!sf.enabled)
+      continue;
+    if (const auto why = material::hoffman_problem(sf.strengths); !why.empty())
+      throw InputError(fmt::format("{}: part '{}': {}", source, sections_[k].name, why));
+    auto& d = fdata_[k];
+    d.enabled = true;
+    d.h = material::hoffman_3d(sf.strengths);
+    d.Cm = sf.Cm;
+    // T: engineering strain [xx, yy, zz, xy, yz, xz] to the ply axes, a
+    // rotation by the ply angle about z.
+    const double a = sf.angle_deg * std::numbers::pi / 180;
+    const double cs = std::cos(a), sn = std::sin(a);
+    const double T[6][6] = {{cs * cs, sn * sn, 0, cs * sn, 0, 0},
+                            {sn * sn, cs * cs, 0, -cs * sn, 0, 0},
+                            {0, 0, 1, 0, 0, 0},
+                            {-2 * cs * sn, 2 * cs * sn, 0, cs * cs - sn * sn, 0, 0},
+                            {0, 0, 0, 0, cs, -sn},
+                            {0, 0, 0, 0, sn, cs}};
+    Eigen::Matrix<double, 6, 6> Tm, Cm;
+    for (int i = 0; i < 6; ++i)
+      for (int j = 0; j < 6; ++j)
+      {
+        Tm(i, j) = T[i][j];
+        d.T[6 * i + j] = T[i][j];
+        Cm(i, j) = d.Cm[6 * i + j];
+      }
+    // The section's global stiffness must be T^T Cm T (the same rotation).
+    const Eigen::Matrix<double, 6, 6> Cg = Tm.transpose() * Cm * Tm;
+    double err = 0, scale = 0;
+    for (int i = 0; i < 6; ++i)
+      for (int j = 0; j < 6; ++j)
+      {
+        err = std::max(err, std::abs(Cg(i, j) - sections_[k].C[6 * i + j]));
+        scale = std::max(scale, std::abs(Cg(i, j)));
+      }
+    if (err > 1e-9 * scale)
+      throw std::logic_error(fmt::format("section '{}': the failure model's stiffness and ply "
+                                         "angle do not give the section's stiffness",
+                                         sections_[k].name));
+    // The stress in ply axes is Ts sigma_g with Ts = T^-T.
+    const Eigen::Matrix<double, 6, 6> Ts = Tm.inverse().transpose();
+    Eigen::Matrix<double, 6, 6> P;
+    Eigen::Matrix<double, 6, 1> pv;
+    for (int i = 0; i < 6; ++i)
+    {
+      pv(i) = d.h.p[i];
+      for (int j = 0; j < 6; ++j)
+        P(i, j) = d.h.P[6 * i + j];
+    }
+    const Eigen::Matrix<double, 6, 6> Pg = Ts.transpose() * P * Ts;
+    const Eigen::Matrix<double, 6, 1> pg = Ts.transpose() * pv;
+    for (int i = 0; i < 6; ++i)
+    {
+      d.pg[i] = pg(i);
+      for (int j = 0; j < 6; ++j)
+        d.Pg[6 * i + j] = Pg(i, j);
+    }
+    d.ft_fibre = sf.strengths.Xt, d.ft_matrix = sf.strengths.Yt;
+    d.Gf_fibre = sf.Gf_fibre, d.Gf_matrix = sf.Gf_matrix;
+    has_failure_ = true;
+  }
+  if (!has_failure_)
+    return;
+  std::int64_t points = 0;
+  for (const auto& g : groups_)
+    points += static_cast<std::int64_t>(g.cell.size()) * g.ngp;
+  const auto np = static_cast<std::size_t>(points);
+  state_.eps_p.assign(6 * np, 0.0);
+  state_.kappa.assign(np, 0.0);
+  state_.kappa_u.assign(np, 0.0);
+  state_.mode.assign(np, 0);
+  state_.failed.assign(np, 0);
+  // Band widths: the cell's extent along the crack normal of each mode
+  // (fibre: the fibre direction; matrix: normal to the fibres in the ply
+  // plane), the through-thickness cracks of a ply; or the cube root of its
+  // volume (band_width = "cbrt_volume").
+  lc_.assign(2 * static_cast<std::size_t>(num_cells_), 0.0);
+  for (const auto& grp : groups_)
+    for (std::size_t e = 0; e < grp.cell.size(); ++e)
+    {
+      const std::int32_t c = grp.cell[e];
+      const auto& sec = sections_[grp.section[e]];
+      lc_[2 * c] = lc_[2 * c + 1] = std::cbrt(volume_[c]);
+      if (!sec.failure.enabled)
+        continue;
+      if (sec.failure.projected_band)
+      {
+        const double a = sec.failure.angle_deg * std::numbers::pi / 180;
+        const double nf[2] = {std::cos(a), std::sin(a)}, nm[2] = {-std::sin(a), std::cos(a)};
+        for (int k = 0; k < 2; ++k)
+        {
+          const double* nv = k == 0 ? nf : nm;
+          double lo = 1e300, hi = -1e300;
+          for (int j = 0; j < grp.npc; ++j)
+          {
+            const std::int32_t v = grp.conn[e * grp.npc + j];
+            const double pj = x[3 * static_cast<std::size_t>(v)] * nv[0] +
+                              x[3 * static_cast<std::size_t>(v) + 1] * nv[1];
+            lo = std::min(lo, pj), hi = std::max(hi, pj);
+          }
+          lc_[2 * c + k] = hi - lo;
+        }
+      }
+      material::ElasticMaterial m;
+      m.E1 = sec.failure.E1, m.E2 = sec.failure.E2, m.G12 = sec.failure.G12;
+      const auto st = material::complete_strengths(sec.failure.strengths);
+      for (const auto mode : {material::FailureMode::fibre, material::FailureMode::matrix})
+      {
+        const double Gf =
+            mode == material::FailureMode::fibre ? sec.failure.Gf_fibre : sec.failure.Gf_matrix;
+        const double lmax = material::max_band_width(m, st, mode, Gf);
+        const double lc = band_width(c, mode);
+        if (!(lc < lmax))
+          throw InputError(fmt::format(
+              "{}: part '{}': element {} is too large for the {} fracture energy {:g} N/mm: its "
+              "band width {:.4g} mm must stay below {:.4g} mm (no snap-back of the softening "
+              "law); refine the mesh or raise the fracture energy",
+              source, sec.name, c, mode == material::FailureMode::fibre ? "fibre" : "matrix", Gf,
+              lc, lmax));
+      }
+    }
+}
+
+void Solid3D::cell_failure(std::span<double> softening, std::span<double> failed,
+                           std::span<double> mode) const
+{
+  std::fill(softening.begin(), softening.end(), 0.0);
+  std::fill(failed.begin(), failed.end(), 0.0);
+  std::fill(mode.begin(), mode.end(), 0.0);
+  if (!has_failure_)
+    return;
+  for (const auto& grp : groups_)
+    for (std::size_t e = 0; e < grp.cell.size(); ++e)
+    {
+      const std::int32_t c = grp.cell[e];
+      int nf = 0;
+      double sum = 0;
+      for (int q = 0; q < grp.ngp; ++q)
+      {
+        const auto p = static_cast<std::size_t>(grp.gp_offset) + e * grp.ngp + q;
+        nf += state_.failed[p];
+        sum += state_.failed[p]        ? 1.0
+               : state_.kappa_u[p] > 0 ? state_.kappa[p] / state_.kappa_u[p]
+                                       : 0.0;
+        mode[c] = std::max(mode[c], static_cast<double>(state_.mode[p]));
+      }
+      softening[c] = sum / grp.ngp;
+      failed[c] = nf == grp.ngp ? 1.0 : 0.0;
+    }
 }
 
 void Solid3D::add_internal_forces(std::span<const double> u, std::span<double> f, bool energy,
-                                  std::span<double> energy_slot, std::span<double>) const
+                                  std::span<double> energy_slot,
+                                  std::span<double> dissipation_slot) const
 {
   double e_local = 0;
+  double diss_local = 0;
+  std::int32_t bad = -1;
+  double bad_stress[6] = {};
   for (const auto& grp : groups_)
   {
+    if (has_failure_)
+    {
+      const FailureKernel fk = failure_kernel_for(grp.type, finite_, energy);
+      FailureContext ctx{fdata_.data(), &state_, lc_.data(), grp.cell.data(), grp.gp_offset};
+      const auto ne = static_cast<std::int32_t>(grp.cell.size());
+      const std::int32_t bs = grp.schedule.block_size;
+      for (int c = 0; c < grp.schedule.num_colours(); ++c)
+      {
+        const std::int32_t b0 = grp.schedule.colour_offsets[c],
+                           b1 = grp.schedule.colour_offsets[c + 1];
+#pragma omp for schedule(static)
+        for (std::int32_t i = b0; i < b1; ++i)
+        {
+          const std::int32_t blk = grp.schedule.blocks[i];
+          const std::int32_t e0 = blk * bs, e1 = std::min(ne, e0 + bs);
+          e_local += fk(e0, e1, grp.conn.data(), grp.geom.data(), grp.section.data(), ctab_.data(),
+                        u.data(), f.data(), ctx);
+        }
+      }
+      diss_local += ctx.dissipation;
+      if (ctx.bad >= 0 && bad < 0)
+      {
+        bad = ctx.bad;
+        std::copy_n(ctx.bad_stress, 6, bad_stress);
+      }
+      continue;
+    }
     const Kernel k = kernel_for(grp.type, grp.affine, grp.zaligned, finite_, energy);
     const auto ne = static_cast<std::int32_t>(grp.cell.size());
     const std::int32_t bs = grp.schedule.block_size;
@@ -649,13 +1044,30 @@ void Solid3D::add_internal_forces(std::span<const double> u, std::span<double> f
   }
   if (energy)
     energy_slot[omp_get_thread_num()] += e_local;
+  if (!has_failure_)
+    return;
+  if (!dissipation_slot.empty())
+    dissipation_slot[omp_get_thread_num()] += diss_local;
+  if (bad >= 0)
+  {
+#pragma omp critical(fdem_failure_message_3d)
+    if (bad_return_.empty())
+      bad_return_ = fmt::format(
+          "element {}: the 3D Hoffman return mapping did not converge (trial stress in material "
+          "axes {:.6g}, {:.6g}, {:.6g}, {:.6g}, {:.6g}, {:.6g} MPa)",
+          bad, bad_stress[0], bad_stress[1], bad_stress[2], bad_stress[3], bad_stress[4],
+          bad_stress[5]);
+  }
 }
 
 double Solid3D::strain_energy(std::span<const double> u) const
 {
   std::vector<double> f(u.size(), 0.0);
   double e = 0;
+  // The failure state must not advance: evaluate on a copy.
+  const FailureState saved = state_;
   add_internal_forces(u, f, true, std::span<double>(&e, 1), {});
+  state_ = saved;
   return e;
 }
 

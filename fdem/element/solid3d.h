@@ -28,6 +28,7 @@
 #include "element/block_schedule.h"
 #include "element/element_set.h"
 #include "element/tri3_plane_stress.h"
+#include "material/hoffman.h"
 #include "mesh/mesh.h"
 
 #include <cstdint>
@@ -89,6 +90,31 @@ public:
                          std::vector<std::int32_t>& nodes) const;
   std::size_t memory_bytes() const override;
 
+  /// True when some section has a failure model (Hoffman, paper section 6).
+  bool has_failure() const { return has_failure_; }
+  /// The failure state per integration point (material axes): point q of
+  /// element e of group g is gp_offset(g) + e * ngp + q.
+  struct FailureState
+  {
+    std::vector<double> eps_p;        ///< plastic strain, 6 per point (engineering shear)
+    std::vector<double> kappa;        ///< softening parameter
+    std::vector<double> kappa_u;      ///< its final value (0 until the point first yields)
+    std::vector<std::uint8_t> mode;   ///< material::FailureMode chosen at first yield
+    std::vector<std::uint8_t> failed; ///< 1: softening exhausted, no stress
+  };
+  const FailureState& failure_state() const { return state_; }
+  /// Per cell: 0 intact, else the fraction of its points that yielded
+  /// (softening) ... 1 when every point has failed; and the failed cells.
+  void cell_failure(std::span<double> softening, std::span<double> failed,
+                    std::span<double> mode) const;
+  /// Band width l_c of cell c for a mode (see docs/design.md), mm.
+  double band_width(std::int32_t c, material::FailureMode mode) const
+  {
+    return lc_[2 * static_cast<std::size_t>(c) + (mode == material::FailureMode::fibre ? 0 : 1)];
+  }
+  /// Empty, or the first return mapping that did not converge.
+  const std::string& failure_message() const { return bad_return_; }
+
   /// One cell type's elements: their cells, connectivity, geometry.
   struct Group
   {
@@ -107,10 +133,29 @@ public:
     /// (npc), then the weight w detJ: 3 npc + 1 doubles (affine: see above).
     std::vector<double> geom;
     BlockSchedule schedule;
+    std::int64_t gp_offset = 0; ///< its first point in the failure state
   };
   const std::vector<Group>& groups() const { return groups_; }
 
+  /// A section's failure model, precomputed for the kernel.
+  struct FailureData
+  {
+    bool enabled = false;
+    material::Hoffman3D h;          ///< material axes
+    material::Stiffness3D Cm{};     ///< material axes
+    double T[36] = {};              ///< engineering strain, global to material axes
+    double Pg[36] = {}, pg[6] = {}; ///< the criterion at sbar = 1 in global axes
+    double ft_fibre = 0, ft_matrix = 0, Gf_fibre = 0, Gf_matrix = 0;
+  };
+
 private:
+  void build_failure(std::span<const double> x, const std::string& source);
+
+  bool has_failure_ = false;
+  std::vector<FailureData> fdata_;
+  mutable FailureState state_;
+  std::vector<double> lc_; ///< per cell, fibre and matrix
+  mutable std::string bad_return_;
   std::int32_t num_cells_ = 0, num_nodes_ = 0;
   bool finite_ = true;
   std::vector<Section> sections_;

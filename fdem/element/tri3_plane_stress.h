@@ -33,6 +33,7 @@ struct SectionFailure
   material::Strengths strengths;
   double angle_deg = 0;               ///< fibre direction from the global x axis
   material::Stiffness2D Qm{};         ///< plane-stress stiffness in material axes
+  material::Stiffness3D Cm{};         ///< 3D stiffness in material axes (3D models)
   double E1 = 0, E2 = 0, G12 = 0;     ///< for the snap-back limits
   double Gf_fibre = 0, Gf_matrix = 0; ///< fracture energies, N/mm
   /// Band width l_c of the crack-band scaling: false, sqrt(A) (paper eq

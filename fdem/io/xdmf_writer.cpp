@@ -321,14 +321,17 @@ void XdmfWriter::cell_scalar(const std::string& name, std::span<const double> s)
   current_frame().attributes.push_back({name, "Scalar", "Cell", s.size(), 1});
 }
 
-void XdmfWriter::begin_point_frame(double t, long step, std::span<const double> x2)
+void XdmfWriter::begin_point_frame(double t, long step, std::span<const double> x2, int components)
 {
-  const std::size_t n = x2.size() / 2;
+  if (components != 2 && components != 3)
+    throw std::invalid_argument("begin_point_frame: 2 or 3 components per point");
+  const std::size_t n = x2.size() / static_cast<std::size_t>(components);
   point_frames_.push_back({t, step, n, {}});
   const std::string g = fmt::format("/bonds/{}", point_frames_.size() - 1);
   std::vector<double> x3(3 * n, 0.0);
   for (std::size_t i = 0; i < n; ++i)
-    x3[3 * i] = x2[2 * i], x3[3 * i + 1] = x2[2 * i + 1];
+    for (int d = 0; d < components; ++d)
+      x3[3 * i + d] = x2[components * i + d];
   write_dataset(g + "/geometry", x3.data(), n, 3);
 }
 

@@ -73,9 +73,9 @@ public:
   void end_frame();
 
   /// A frame of a point set (bonds), written to STEM_bonds.xdmf at
-  /// finalize(): positions (2 per point) and scalars per point, stored as
-  /// /bonds/<i>/<name>.
-  void begin_point_frame(double t, long step, std::span<const double> x2);
+  /// finalize(): positions (`components` = 2 or 3 per point, stored as 3)
+  /// and scalars per point, stored as /bonds/<i>/<name>.
+  void begin_point_frame(double t, long step, std::span<const double> x, int components = 2);
   void point_scalar(const std::string& name, std::span<const double> s);
 
   /// Close the HDF5 file, rename it into place, write the XDMF atomically.

@@ -1,6 +1,6 @@
 #pragma once
 /// The orthotropic Hoffman criterion of paper eq (18) with fracture-energy
-/// softening (eqs 19-21), and its plane-stress return mapping.
+/// softening (eqs 19-21), and its plane-stress and 3D return mappings.
 ///
 /// Criterion (normalised by the strengths, Voigt order [11, 22, 33, 12, 23,
 /// 13] in the ply's material axes):
@@ -150,5 +150,71 @@ struct ReturnSettings
 ReturnResult hoffman_return(const HoffmanPlaneStress& h, const Stiffness2D& Q,
                             const Softening& soft, const double eps[3], PlasticState& st,
                             double sig[3], const ReturnSettings& settings = {});
+
+/// Phi(s, kappa) of the 3D criterion for sbar given, s a 3D stress (Voigt
+/// [11, 22, 33, 12, 23, 13], material axes). Inline: the 3D element kernel
+/// checks every trial stress with it. Evaluated in the pair form of the
+/// quadratic part, c_ij (s_i - s_j)^2 with c_ij = -P_ij / 2, plus the
+/// shear terms: exact near the hydrostatic axis, where the P form cancels
+/// (the 3D surface is open along it). It relies on the structure of the P,
+/// p that hoffman_3d builds (a normal block whose rows sum to zero, no
+/// normal-shear coupling, diagonal shear block, no shear entries in p) and
+/// reads only P12, P13, P23, the shear diagonal and p1..p3. On a plane
+/// stress it agrees with hoffman_phi to rounding.
+inline double hoffman_phi_3d(const Hoffman3D& h, const double s[6], double sbar)
+{
+  const auto& P = h.P;
+  const double d01 = s[0] - s[1], d02 = s[0] - s[2], d12 = s[1] - s[2];
+  const double q = P[21] * s[3] * s[3] + P[28] * s[4] * s[4] + P[35] * s[5] * s[5] -
+                   (P[1] * d01 * d01 + P[2] * d02 * d02 + P[8] * d12 * d12);
+  return 0.5 * q + sbar * (h.p[0] * s[0] + h.p[1] * s[1] + h.p[2] * s[2]) - sbar * sbar;
+}
+
+/// Which mode the 3D stress s (on or beyond the initial surface) loads:
+/// the rule of failure_mode, "fibre" when the terms in s1 alone,
+/// s1^2 / (Xt Xc) + (1/Xt - 1/Xc) s1, make at least half of Phi + 1 at
+/// sbar = 1, else "matrix". On a plane stress it gives failure_mode's
+/// answer.
+FailureMode failure_mode_3d(const Hoffman3D& h, const double s[6]);
+
+/// State of one 3D material point, material axes.
+struct PlasticState3D
+{
+  double eps_p[6] = {}; ///< plastic strain [11, 22, 33, 12, 23, 13] (engineering shear)
+  double kappa = 0;
+};
+
+/// Backward-Euler closest-point return in 3D, material axes: the
+/// counterpart of hoffman_return for the solid elements, with the same
+/// softening, work-conjugate kappa, tolerances, safeguards (backtracking
+/// line search, lambda >= 0, kappa_n <= kappa <= kappa_u (1 - 1e-9), the
+/// scalar fallback, failure on exhaustion or on no convergence in the last
+/// 5% of the strength) and ReturnResult semantics. h from hoffman_3d (a P
+/// or p outside its structure gives converged = false), C the 3D stiffness
+/// in material axes (Voigt [11, 22, 33, 12, 23, 13], engineering shear;
+/// an orthotropic material has no normal-shear coupling and a diagonal
+/// shear block there, which the return uses: a C with coupling, an
+/// unsymmetric one or one not positive definite gives converged = false
+/// on a plastic step; the trial stress is the full product, right for any
+/// C), eps the total strain, st the state at the start of the step
+/// (updated on success), sig the stress out. Associative flow eps_p' =
+/// lambda dPhi/ds, kappa from sbar ft dkappa = s : deps_p, Newton-Raphson
+/// on the eight unknowns (s, lambda, kappa) with the residuals scaled as in
+/// plane stress, the stress eliminated blockwise (3x3 normal, three scalar
+/// shears) to a 2x2 system per iteration. Beyond plane stress:
+///  - Phi and its gradient are evaluated in the pair form (see
+///    hoffman_phi_3d), and |Phi| converges to the larger of the tolerance
+///    and its rounding floor (32 ulp of the size of its terms), which
+///    matters only on the open, hydrostatic part of the surface far beyond
+///    the strengths;
+///  - a Newton iteration that stalls, or has not converged in half of
+///    max_iterations, restarts once from the return at fixed kappa_n.
+/// iterations counts the Newton iterations of both starts (max_iterations:
+/// the fallback decided); residual is |Phi| at the end, also after the
+/// fallback. Allocation-free; an elastic step costs the trial stress and
+/// one hoffman_phi_3d.
+ReturnResult hoffman_return_3d(const Hoffman3D& h, const Stiffness3D& C, const Softening& soft,
+                               const double eps[6], PlasticState3D& st, double sig[6],
+                               const ReturnSettings& settings = {});
 
 } // namespace fdem::material

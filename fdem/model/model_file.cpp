@@ -277,8 +277,6 @@ Model read_model(const std::filesystem::path& path)
       {
         // Intra-ply failure: the Hoffman criterion with fracture-energy
         // softening (paper section 6), from the material's strengths.
-        if (gd == 3)
-          f->fail_table("intra-ply failure is not yet available for 3D meshes");
         const std::string fm = f->string("model");
         if (fm != "hoffman")
           f->fail("model", "must be 'hoffman' (the only intra-ply failure model)");
@@ -289,15 +287,23 @@ Model read_model(const std::filesystem::path& path)
           f->fail_table(fmt::format("material '{}': {}", mname, why));
         sf.angle_deg = angle;
         sf.Qm = material::plane_stress_stiffness(it->second);
+        sf.Cm = material::stiffness_3d(it->second);
         sf.E1 = it->second.E1, sf.E2 = it->second.E2, sf.G12 = it->second.G12;
         sf.Gf_fibre = f->positive("fracture_energy_fibre");
         sf.Gf_matrix = f->positive("fracture_energy_matrix");
         const std::string bw = f->string("band_width", "across_crack");
-        if (bw != "across_crack" && bw != "sqrt_area")
+        if (gd == 2 && bw != "across_crack" && bw != "sqrt_area")
           f->fail("band_width", "must be 'across_crack' (the element's width across the crack) "
                                 "or 'sqrt_area' (sqrt(A), paper eq 20)");
+        if (gd == 3 && bw != "across_crack" && bw != "cbrt_volume")
+          f->fail("band_width", "must be 'across_crack' (the element's width across the crack) "
+                                "or 'cbrt_volume' (the cube root of the element's volume)");
         sf.projected_band = bw == "across_crack";
-        const std::string crack = f->string("crack", "split");
+        // 3D: crack formation comes later; the band stays smeared.
+        const std::string crack = f->string("crack", gd == 3 ? "none" : "split");
+        if (gd == 3 && crack != "none")
+          f->fail("crack", "crack formation is not yet available for 3D meshes; use \"none\" (the "
+                           "default in 3D: the failed band stays smeared)");
         if (crack == "split")
           sf.crack = mesh::CrackMethod::split;
         else if (crack == "separate")
@@ -689,8 +695,6 @@ Model read_model(const std::filesystem::path& path)
     for (std::size_t k = 0; k < ifs.size(); ++k)
     {
       const auto& t = ifs[k];
-      if (gd == 3)
-        t.fail_table("bonded interfaces are not yet available for 3D meshes");
       contact::InterfaceSpec sp;
       const auto names = t.strings("bodies");
       if (names.size() != 2 || names[0] == names[1])

@@ -50,14 +50,11 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   if (dim_ == 3)
   {
     // Not yet in 3D: contact, bonds, failure (issue 5 brings them).
-    if (!model.interfaces.empty())
-      throw InputError(fmt::format("{}: bonded interfaces are not yet available for 3D meshes "
-                                   "({})",
-                                   model.file, model.mesh.source));
+    // Not yet in 3D: crack formation (the failure model stays smeared).
     for (const auto& sec : model.sections)
-      if (sec.failure.enabled)
-        throw InputError(fmt::format("{}: parts.failure (section '{}') is not yet available for "
-                                     "3D meshes ({})",
+      if (sec.failure.enabled && sec.failure.crack != mesh::CrackMethod::none)
+        throw InputError(fmt::format("{}: part '{}': crack formation is not yet available for 3D "
+                                     "meshes ({}); set failure.crack = \"none\"",
                                      model.file, sec.name, model.mesh.source));
   }
   const std::size_t nd = x_.size();
@@ -89,11 +86,20 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   // Bonds are found once, on the undeformed mesh; topology changes keep them.
   if (!model.interfaces.empty())
   {
-    const auto boundary = mesh::extract_boundary(cells_, static_cast<std::int32_t>(x_.size() / 2));
-    std::vector<double> seg_t(boundary.segment_cell.size());
-    for (std::size_t s = 0; s < seg_t.size(); ++s)
-      seg_t[s] = model.sections[section_[boundary.segment_cell[s]]].thickness;
-    const auto found = bonds_.build(boundary, node_body_, seg_t, x_, model.interfaces);
+    std::vector<std::int64_t> found;
+    if (dim_ == 3)
+      found = bonds3_.build(
+          mesh::extract_boundary_faces(cells_, cell_offsets_, cell_types_, num_nodes()), node_body_,
+          x_, model.interfaces);
+    else
+    {
+      const auto boundary = mesh::extract_boundary(cells_, num_nodes());
+      std::vector<double> seg_t(boundary.segment_cell.size());
+      for (std::size_t s = 0; s < seg_t.size(); ++s)
+        seg_t[s] = model.sections[section_[boundary.segment_cell[s]]].thickness;
+      found = bonds_.build(boundary, node_body_, seg_t, x_, model.interfaces);
+    }
+    const auto& cracked = dim_ == 3 ? bonds3_.initially_cracked() : bonds_.initially_cracked();
     for (std::size_t k = 0; k < found.size(); ++k)
       if (found[k] == 0)
         throw InputError(fmt::format(
@@ -102,13 +108,21 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
             model.file, k, model.bodies[model.interfaces[k].body_a],
             model.bodies[model.interfaces[k].body_b], model.interfaces[k].tolerance));
     for (std::size_t k = 0; k < found.size(); ++k)
-      if (!model.interfaces[k].cracked_nodes.empty() && bonds_.initially_cracked()[k] == 0)
+      if (!model.interfaces[k].cracked_nodes.empty() && cracked[k] == 0)
         throw InputError(fmt::format("{}: interfaces[{}].initial_crack lies on none of the "
                                      "interface's bonds",
                                      model.file, k));
-    bond_omega2_ = bonds_.max_omega_squared(node_masses());
+    if (dim_ == 3)
+    {
+      bond_omega2_ = bonds3_.max_omega_squared(node_masses());
+      contact3_.set_excluded_nodes(bonds3_.bonded_nodes());
+    }
+    else
+    {
+      bond_omega2_ = bonds_.max_omega_squared(node_masses());
+      contact_.set_excluded_nodes(bonds_.bonded_nodes());
+    }
     update_stable_step();
-    contact_.set_excluded_nodes(bonds_.bonded_nodes());
   }
   if (dt_user_ > 0 && model.time.check_stability && dt_user_ > stable_.dt)
     throw InputError(fmt::format(
@@ -282,6 +296,8 @@ void ExplicitSolver::step(double t_stop)
         stored += contact3_.add_forces(x_, u_, f_, friction);
       if (!bonds_.empty())
         stored += bonds_.add_forces(x_, u_, f_, fracture);
+      if (!bonds3_.empty())
+        stored += bonds3_.add_forces(x_, u_, f_, fracture);
       energy_.contact = stored;
       for (std::size_t i = 0; i < loads_.size(); ++i)
       {
@@ -824,10 +840,10 @@ double ExplicitSolver::total_mass() const
 std::size_t ExplicitSolver::memory_bytes() const
 {
   auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
-  return bonds_.memory_bytes() + contact_.memory_bytes() + contact3_.memory_bytes() + b(body_) +
-         b(node_body_) + b(x_) + b(cells_) + b(section_) + b(u_) + b(v_) + b(a_) + b(f_) +
-         b(mass_) + b(minv_) + b(load_prev_) + b(react_prev_) + b(slots_) + b(cell_offsets_) +
-         b(cell_types_) + active_->memory_bytes();
+  return bonds_.memory_bytes() + bonds3_.memory_bytes() + contact_.memory_bytes() +
+         contact3_.memory_bytes() + b(body_) + b(node_body_) + b(x_) + b(cells_) + b(section_) +
+         b(u_) + b(v_) + b(a_) + b(f_) + b(mass_) + b(minv_) + b(load_prev_) + b(react_prev_) +
+         b(slots_) + b(cell_offsets_) + b(cell_types_) + active_->memory_bytes();
 }
 
 } // namespace fdem::solver

@@ -2,6 +2,7 @@
 /// Central differences with variable time steps and lumped mass, paper
 /// eqs (8)-(13), with the energy audit of every step.
 
+#include "contact/bonded_interface_3d.h"
 #include "contact/penalty_contact.h"
 #include "contact/penalty_contact_3d.h"
 #include "element/solid3d.h"
@@ -94,13 +95,14 @@ public:
   }
   bool has_contact() const { return !contact_.empty() || !contact3_.empty(); }
   const contact::BondedInterfaces2D& bonds() const { return bonds_; }
+  const contact::BondedInterfaces3D& bonds_3d() const { return bonds3_; }
   /// Empty, or why a material return mapping failed (element, stress):
   /// the run cannot go on.
   const std::string& material_failure() const
   {
-    if (!topology_failure_.empty() || dim_ == 3)
+    if (!topology_failure_.empty())
       return topology_failure_;
-    return elements_.failure_message();
+    return dim_ == 3 ? solids_.failure_message() : elements_.failure_message();
   }
   /// Body of every node.
   std::span<const std::int32_t> node_body() const { return node_body_; }
@@ -205,6 +207,7 @@ private:
   contact::PenaltyContact2D contact_;
   contact::PenaltyContact3D contact3_;
   contact::BondedInterfaces2D bonds_;
+  contact::BondedInterfaces3D bonds3_;
   double bond_omega2_ = 0; ///< squared frequency the bonds add (stable step)
   element::Tri3PlaneStress elements_;
   element::Solid3D solids_;

@@ -50,16 +50,20 @@ function(fdem_cli_test name code regex)
   endif()
 endfunction()
 
-# fdem_cli_output_test(NAME FIXTURE DIR STATUS [PROBES a,b])
+# fdem_cli_output_test(NAME FIXTURE DIR STATUS [PROBES a,b] [DIM 2|3])
 # check_outputs.py on the folder written by the test that sets up FIXTURE.
+# DIM: the dimension the output must have (default: whatever its mesh has).
 function(fdem_cli_output_test name fixture dir status)
-  cmake_parse_arguments(ARG "" "PROBES" "" ${ARGN})
+  cmake_parse_arguments(ARG "" "PROBES;DIM" "" ${ARGN})
   if(NOT _fdem_py_ok EQUAL 0)
     return()
   endif()
   set(probes "")
   if(ARG_PROBES)
     set(probes --probes ${ARG_PROBES})
+  endif()
+  if(ARG_DIM)
+    list(APPEND probes --dim ${ARG_DIM})
   endif()
   add_test(NAME cli.${name}
            COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_outputs.py ${dir}
@@ -240,3 +244,70 @@ fdem_cli_test(failure_no_self_contact 2
 fdem_cli_test(failure_snap_back 2
               "rect[.]geo: part .plate.: element [0-9]+ [(]centroid [(].*[)][)] has the band width [(]width across the crack[)] = [0-9.]+ mm, above the largest 0[.]0691[0-9]* mm for which the matrix softening [(]fracture energy 0[.]1 N/mm[)] does not snap back"
               ARGS check ${D}/failure_snap_back.toml)
+
+# --- 3D models (solid3d_*): volumes of tetrahedra, wedges and hexahedra. ---
+# A two-ply plate of wedges and hexahedra (a Mixed topology) under a
+# triangular traction pulse on its top face, and half a cube of tetrahedra
+# (one cell type) dropped on a slab: contact with friction, a symmetry plane.
+fdem_cli_test(solid3d_check 0
+              "mesh .*solid3d_plate[.]geo: [0-9]+ nodes, [0-9]+ wedge6, [0-9]+ hexahedron8, 2 parts.*stable dt [0-9.e+-]+ s"
+              ARGS check ${D}/solid3d_plate.toml)
+fdem_cli_test(solid3d_plate_run 0 "done: [0-9]+ steps in .*final energy error"
+              CLEAN ${FDEM_CLI_OUT}/solid3d_plate FIXTURE cli_solid3d_plate
+              ARGS run ${D}/solid3d_plate.toml --out ${FDEM_CLI_OUT}/solid3d_plate --threads 1)
+fdem_cli_output_test(solid3d_plate_outputs cli_solid3d_plate ${FDEM_CLI_OUT}/solid3d_plate
+                     completed PROBES tip,middle DIM 3)
+fdem_cli_test(solid3d_block_run 0 "done: [0-9]+ steps in .*final energy error"
+              CLEAN ${FDEM_CLI_OUT}/solid3d_block FIXTURE cli_solid3d_block
+              ARGS run ${D}/solid3d_block.toml --out ${FDEM_CLI_OUT}/solid3d_block --threads 1)
+fdem_cli_output_test(solid3d_block_outputs cli_solid3d_block ${FDEM_CLI_OUT}/solid3d_block
+                     completed PROBES cube_bottom DIM 3)
+# The 3D example of docs/model-file.md ("3D models"): its two files
+# (the code blocks after "<!-- file: plate3d.geo -->" and "<!-- file:
+# plate3d.toml -->") are extracted and run.
+if(_fdem_py_ok EQUAL 0)
+  set(_fdem_extract_and_run [=[
+import os, re, subprocess, sys
+doc, fdem, out = sys.argv[1:4]
+text = open(doc).read()
+os.makedirs(out, exist_ok=True)
+for name in ("plate3d.geo", "plate3d.toml"):
+    m = re.search(r"<!-- file: " + re.escape(name) + r" -->\s*```[^\n]*\n(.*?)\n```", text, re.S)
+    if not m:
+        sys.exit(f"{doc}: no code block after <!-- file: {name} -->")
+    with open(os.path.join(out, name), "w") as f:
+        f.write(m.group(1) + "\n")
+model = os.path.join(out, "plate3d.toml")
+for cmd in (["check", model], ["run", model, "--out", os.path.join(out, "out"), "--quiet"]):
+    r = subprocess.run([fdem] + cmd)
+    if r.returncode != 0:
+        sys.exit(f"fdem {cmd[0]} {model}: exit code {r.returncode}")
+]=])
+  add_test(NAME cli.solid3d_docs_example
+           COMMAND ${FDEM_TEST_PYTHON} -c "${_fdem_extract_and_run}"
+                   ${PROJECT_SOURCE_DIR}/docs/model-file.md $<TARGET_FILE:fdem_cli>
+                   ${FDEM_CLI_OUT}/solid3d_docs_example)
+  set_tests_properties(cli.solid3d_docs_example PROPERTIES LABELS cli TIMEOUT 60
+                       FIXTURES_SETUP cli_solid3d_docs_example)
+  fdem_cli_output_test(solid3d_docs_example_outputs cli_solid3d_docs_example
+                       ${FDEM_CLI_OUT}/solid3d_docs_example/out completed PROBES tip,middle DIM 3)
+endif()
+# Bad 3D input: exit code 2 and one line naming file, key and value.
+fdem_cli_test(solid3d_thickness 2
+              "solid3d_thickness[.]toml:11:[0-9]+: parts.1.[.]thickness = 1: is for 2D meshes. a 3D part's thickness is that of its mesh"
+              ARGS check ${D}/solid3d_thickness.toml)
+fdem_cli_test(solid3d_interface 0
+              "mesh .*solid3d_plate[.]geo: [0-9]+ nodes, .*2 parts.*stable dt [0-9.e+-]+ s"
+              ARGS check ${D}/solid3d_interface.toml)
+fdem_cli_test(solid3d_failure 2
+              "solid3d_failure[.]toml:[0-9]+:[0-9]+: parts.1.[.]failure[.]crack = .split.: crack formation is not yet available for 3D meshes"
+              ARGS check ${D}/solid3d_failure.toml)
+fdem_cli_test(solid3d_surface_part 2
+              "solid3d_surface_part[.]toml:8:[0-9]+: parts.1.[.]group = 'top': a part must be a volume physical group with cells [(]the mesh is 3D[)]"
+              ARGS check ${D}/solid3d_surface_part.toml)
+fdem_cli_test(solid3d_symmetry_not_planar 2
+              "solid3d_symmetry_not_planar[.]toml:14:[0-9]+: boundary.0.[.]group = 'clamp_and_top': a symmetry group must lie on a plane x, y or z = const"
+              ARGS check ${D}/solid3d_symmetry_not_planar.toml)
+fdem_cli_test(solid3d_probe_2d_at 2
+              "solid3d_probe_2d_at[.]toml:18:[0-9]+: probes.0.[.]at = [[]20, 5[]]: must have 3 entries, has 2"
+              ARGS check ${D}/solid3d_probe_2d_at.toml)

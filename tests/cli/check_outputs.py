@@ -1,9 +1,11 @@
 #!/usr/bin/python3
 """Check that an fdem output folder holds complete, consistent, finite files.
 
-    check_outputs.py DIR --status completed|diverged|interrupted [--probes a,b]
+    check_outputs.py DIR --status completed|diverged|interrupted [--probes a,b] [--dim 2|3]
 
-Checks (see docs/output.md):
+Works for 2D (triangle) and 3D (tetrahedron, wedge, hexahedron, mixed)
+outputs; the dimension is that of the geometry of /mesh/0 (its width, 2 or
+3), or --dim, which then must agree. Checks (see docs/output.md):
   * results.xdmf, results.h5, history.csv, energy.csv, run.json exist and no
     *.part file is left;
   * run.json parses, has the documented keys and the expected status
@@ -11,15 +13,26 @@ Checks (see docs/output.md):
   * energy.csv has the documented header (14 columns, then one
     fracture.<interface> column per bonded interface), every row is finite,
     steps increase, and dissipated = damping + friction + fracture +
-    topology + plastic; history.csv has "step,time", 6 columns per probe, then
-    R.<group>.x, R.<group>.y pairs, and finite rows; both have run.json's
-    history_rows rows;
-  * results.h5 opens with h5py, every dataset is finite, every /step/<i>
-    has the attributes time, step, mesh and fields that fit its mesh, frame
-    steps strictly increase (no frame written twice);
-    run.json's frames equals the number of /step groups;
+    topology + plastic; history.csv has "step,time", then per probe 6
+    (2D: NAME.ux,uy,vx,vy,ax,ay) or 9 (3D: NAME.ux,uy,uz,vx,vy,vz,ax,ay,az)
+    columns, then R.<group>.x,.y pairs (2D) or .x,.y,.z triples (3D), and
+    finite rows; both have run.json's history_rows rows;
+  * results.h5 opens with h5py, every dataset is finite; every /mesh/<k> has
+    a geometry [nodes][gdim], a part [cells] and either a uniform topology
+    [cells][npc] (2D: triangles, npc 3; 3D: npc 4, 6 or 8) or a mixed one
+    (a flat array of XDMF code + nodes per cell, with cell_type [cells] and
+    offsets [cells + 1] that agree with it: codes 6, 8, 9 in 3D, 4 in 2D);
+    node indices lie in range and the cells of the reference geometry are
+    positively oriented (triangles counter-clockwise, wedges in VTK order);
+    every /step/<i> has the attributes time, step, mesh and fields that fit
+    its mesh (node vectors [nodes][3], zero z in 2D; cell tensors
+    [cells][6]; cell scalars [cells]), frame steps strictly increase (no
+    frame written twice); run.json's frames equals the number of /step
+    groups, and nodes/elements those of the last frame's mesh;
   * results.xdmf is well-formed XML whose every DataItem names an existing
-    dataset of results.h5 with the declared dimensions, one grid per frame.
+    dataset of results.h5 with the declared dimensions, one grid per frame,
+    each with the topology type (Triangle, Tetrahedron, Wedge, Hexahedron or
+    Mixed), element count and geometry type (XY, XYZ) of its mesh.
 
 Needs h5py and numpy: run it with /usr/bin/python3 (a pyenv python3 on PATH
 may lack them). Exit 0 if all checks pass, 1 with the failures otherwise.
@@ -95,15 +108,122 @@ def read_csv(c, path, header=None, min_columns=2):
     return head, body
 
 
-def check_h5(c, path):
-    """Returns {frame index: (time, step, mesh)} and the set of dataset shapes."""
+# XDMF mixed-topology codes (XdmfTopologyType) and nodes per cell; fdem's
+# mesh::CellType numbers of /mesh/<k>/cell_type; XDMF TopologyType names.
+XDMF_CODE_NODES = {4: 3, 6: 4, 8: 6, 9: 8}
+CELL_TYPE_CODE = {0: 4, 1: 6, 2: 8, 3: 9}
+UNIFORM_TOPOLOGY = {(2, 3): "Triangle", (3, 4): "Tetrahedron", (3, 6): "Wedge",
+                    (3, 8): "Hexahedron"}
+CODES_OF_DIM = {2: {4}, 3: {6, 8, 9}}
+NODE_VECTORS = ("displacement", "velocity")
+CELL_TENSORS = ("stress", "strain", "plastic_strain_ply")
+CELL_SCALARS = ("softening", "failed", "failure_mode", "fragment")
+
+
+def signed_measure(x, code, nodes):
+    """Signed area (2D triangle) or volume-like measure of a cell in results.h5's
+    (VTK) node order: > 0 for a positively oriented cell."""
+    p = x[nodes]
+    if code == 4:
+        return (p[1, 0] - p[0, 0]) * (p[2, 1] - p[0, 1]) - (p[2, 0] - p[0, 0]) * (p[1, 1] - p[0, 1])
+    if code == 6:  # 0, 1, 2 counter-clockwise seen from 3
+        return np.dot(np.cross(p[1] - p[0], p[2] - p[0]), p[3] - p[0])
+    if code == 8:  # VTK wedge: 0, 1, 2 clockwise seen from 3, 4, 5
+        b = (p[0] + p[1] + p[2]) / 3
+        t = (p[3] + p[4] + p[5]) / 3
+        return np.dot(np.cross(p[2] - p[0], p[1] - p[0]), t - b)
+    # hexahedron: bottom 0-3 counter-clockwise seen from the top 4-7
+    b = p[:4].mean(axis=0)
+    t = p[4:].mean(axis=0)
+    return np.dot(np.cross(p[2] - p[0], p[3] - p[1]), t - b)
+
+
+def check_mesh(c, k, g):
+    """Checks /mesh/<k>; returns (nodes, cells, gdim, XDMF topology name) or None."""
+    for d in ("geometry", "topology", "part"):
+        c.expect(d in g, f"results.h5: /mesh/{k}/{d} is missing")
+    if not all(d in g for d in ("geometry", "topology", "part")):
+        return None
+    geo, top = g["geometry"][...], g["topology"][...]
+    if not c.expect(geo.ndim == 2 and geo.shape[1] in (2, 3),
+                    f"/mesh/{k}/geometry shape {geo.shape} is not [nodes][2] or [nodes][3]"):
+        return None
+    nn, gd = geo.shape
+    c.expect(top.dtype.kind == "i", f"/mesh/{k}/topology is not an integer array")
+    if top.ndim == 2:
+        # One cell type: [cells][npc].
+        nc, npc = top.shape
+        name = UNIFORM_TOPOLOGY.get((gd, npc))
+        if not c.expect(name is not None,
+                        f"/mesh/{k}/topology shape {top.shape}: {npc} nodes per cell is no "
+                        f"{gd}D cell type"):
+            return None
+        if gd == 2:
+            c.expect(top.shape == (nc, 3), f"/mesh/{k}/topology shape")
+        for d in ("cell_type", "offsets"):
+            c.expect(d not in g, f"/mesh/{k}/{d} in a mesh of one cell type")
+        code = {3: 4, 4: 6, 6: 8, 8: 9}[npc]
+        cells = [(code, row) for row in top] if nc else []
+        nodes_flat = top.reshape(-1)
+    elif top.ndim == 1:
+        # Mixed: per cell its XDMF code, then its nodes.
+        name = "Mixed"
+        for d in ("cell_type", "offsets"):
+            c.expect(d in g, f"results.h5: /mesh/{k}/{d} is missing (mixed topology)")
+        if not all(d in g for d in ("cell_type", "offsets")):
+            return None
+        ct, off = g["cell_type"][...], g["offsets"][...]
+        nc = ct.shape[0]
+        c.expect(ct.shape == (nc,), f"/mesh/{k}/cell_type shape {ct.shape}")
+        if not c.expect(off.shape == (nc + 1,),
+                        f"/mesh/{k}/offsets shape {off.shape}, not ({nc + 1},) for {nc} cells"):
+            return None
+        if not c.expect(off[0] == 0 and off[-1] == top.shape[0] and np.all(np.diff(off) > 0),
+                        f"/mesh/{k}/offsets do not run from 0 to {top.shape[0]} (the topology "
+                        "length), strictly increasing"):
+            return None
+        cells, nodes_flat, bad = [], [], []
+        allowed = CODES_OF_DIM[gd]
+        for i in range(nc):
+            code = int(top[off[i]])
+            n = off[i + 1] - off[i] - 1
+            want = CELL_TYPE_CODE.get(int(ct[i]))
+            if code not in allowed or want != code or XDMF_CODE_NODES[code] != n:
+                bad.append(f"cell {i}: code {code}, cell_type {int(ct[i])}, {n} nodes")
+                continue
+            row = top[off[i] + 1: off[i + 1]]
+            cells.append((code, row))
+            nodes_flat.extend(row)
+        c.expect(not bad, f"/mesh/{k}: mixed cells inconsistent with cell_type/offsets or not "
+                          f"{gd}D (codes {sorted(allowed)}): {'; '.join(bad[:3])}")
+        nodes_flat = np.asarray(nodes_flat, dtype=np.int64)
+    else:
+        c.expect(False, f"/mesh/{k}/topology has {top.ndim} dimensions")
+        return None
+    c.expect(g["part"].shape == (nc,), f"/mesh/{k}/part shape")
+    if nc:
+        in_range = c.expect(nodes_flat.min() >= 0 and nodes_flat.max() < nn,
+                            f"/mesh/{k}/topology refers to nodes outside 0..{nn - 1}")
+        if in_range:
+            inverted = [i for i, (code, row) in enumerate(cells)
+                        if not signed_measure(geo, code, row) > 0]
+            c.expect(not inverted,
+                     f"/mesh/{k}: {len(inverted)} cells inverted or degenerate in the stored node "
+                     f"order (first: {inverted[:3]})")
+    return nn, nc, gd, name
+
+
+def check_h5(c, path, dim=None):
+    """Returns {frame index: (time, step, mesh)}, the dataset shapes, the meshes
+    {k: (nodes, cells, gdim, topology name)} and the dimension (None if unknown)."""
     shapes = {}
     frames = {}
+    meshes = {}
     try:
         f = h5py.File(path, "r")
     except OSError as e:
         c.expect(False, f"results.h5: cannot open: {e}")
-        return frames, shapes
+        return frames, shapes, meshes, dim
     with f:
         def visit(name, obj):
             if isinstance(obj, h5py.Dataset):
@@ -115,22 +235,20 @@ def check_h5(c, path):
                              "non-finite values")
         f.visititems(visit)
         if not c.expect("mesh" in f and "0" in f["mesh"], "results.h5: no /mesh/0"):
-            return frames, shapes
-        meshes = {}
+            return frames, shapes, meshes, dim
         for k, g in f["mesh"].items():
-            for d in ("geometry", "topology", "part"):
-                c.expect(d in g, f"results.h5: /mesh/{k}/{d} is missing")
-            if all(d in g for d in ("geometry", "topology", "part")):
-                nn, nc = g["geometry"].shape[0], g["topology"].shape[0]
-                c.expect(g["geometry"].shape == (nn, 2), f"/mesh/{k}/geometry shape")
-                c.expect(g["topology"].shape == (nc, 3), f"/mesh/{k}/topology shape")
-                c.expect(g["part"].shape == (nc,), f"/mesh/{k}/part shape")
-                top = g["topology"][...]
-                c.expect(top.min() >= 0 and top.max() < nn,
-                         f"/mesh/{k}/topology refers to nodes outside 0..{nn - 1}")
-                meshes[int(k)] = (nn, nc)
+            info = check_mesh(c, k, g)
+            if info:
+                meshes[int(k)] = info
+        if 0 in meshes:
+            gd = meshes[0][2]
+            if dim is not None:
+                c.expect(gd == dim, f"results.h5: /mesh/0/geometry is {gd}D, expected {dim}D")
+            dim = gd
+            c.expect(all(m[2] == gd for m in meshes.values()),
+                     "results.h5: mesh versions of different dimensions")
         if not c.expect("step" in f, "results.h5: no /step group (no frame)"):
-            return frames, shapes
+            return frames, shapes, meshes, dim
         for k, g in f["step"].items():
             ok = all(a in g.attrs for a in ("time", "step", "mesh"))
             if not c.expect(ok, f"results.h5: /step/{k} lacks time/step/mesh attributes"):
@@ -139,12 +257,19 @@ def check_h5(c, path):
             frames[int(k)] = (t, s, m)
             if not c.expect(m in meshes, f"/step/{k} refers to mesh {m}, which does not exist"):
                 continue
-            nn, nc = meshes[m]
+            nn, nc, gd, _ = meshes[m]
             for field, ds in g.items():
-                if field in ("displacement", "velocity"):
-                    c.expect(ds.shape == (nn, 3), f"/step/{k}/{field} shape {ds.shape}")
-                elif field in ("stress", "strain"):
+                if field in NODE_VECTORS:
+                    if c.expect(ds.shape == (nn, 3), f"/step/{k}/{field} shape {ds.shape}") and gd == 2:
+                        c.expect(not ds[:, 2].any(), f"/step/{k}/{field}: 2D, but z is not 0")
+                elif field in CELL_TENSORS:
                     c.expect(ds.shape == (nc, 6), f"/step/{k}/{field} shape {ds.shape}")
+                elif field in CELL_SCALARS:
+                    c.expect(ds.shape == (nc,), f"/step/{k}/{field} shape {ds.shape}")
+                else:
+                    c.expect(isinstance(ds, h5py.Dataset) and ds.shape[:1] in ((nn,), (nc,)),
+                             f"/step/{k}/{field}: shape {getattr(ds, 'shape', None)} fits neither "
+                             f"the {nn} nodes nor the {nc} cells of mesh {m}")
         idx = sorted(frames)
         c.expect(idx == list(range(len(idx))), f"results.h5: /step indices {idx} not 0..n-1")
         steps = [frames[i][1] for i in idx]
@@ -153,10 +278,10 @@ def check_h5(c, path):
                           "written twice or out of order)")
         times = [frames[i][0] for i in idx]
         c.expect(all(a <= b for a, b in zip(times, times[1:])), "frame times decrease")
-    return frames, shapes
+    return frames, shapes, meshes, dim
 
 
-def check_xdmf(c, path, frames, shapes):
+def check_xdmf(c, path, frames, shapes, meshes):
     try:
         root = ET.parse(path).getroot()
     except ET.ParseError as e:
@@ -178,9 +303,72 @@ def check_xdmf(c, path, frames, shapes):
         if c.expect(t is not None, f"results.xdmf: grid {i} has no Time") and i in frames:
             c.expect(abs(float(t.get("Value")) - frames[i][0]) <= 1e-12 * max(1.0, abs(frames[i][0])),
                      f"results.xdmf: grid {i} time {t.get('Value')} != h5 {frames[i][0]}")
+        # The grid's topology and geometry are those of its frame's mesh.
+        if i not in frames or frames[i][2] not in meshes:
+            continue
+        k = frames[i][2]
+        nn, nc, gd, name = meshes[k]
+        top, geo = g.find("Topology"), g.find("Geometry")
+        if c.expect(top is not None, f"results.xdmf: grid {i} has no Topology"):
+            c.expect(top.get("TopologyType") == name,
+                     f"results.xdmf: grid {i} TopologyType {top.get('TopologyType')}, mesh {k} "
+                     f"is {name}")
+            c.expect(top.get("NumberOfElements") == str(nc),
+                     f"results.xdmf: grid {i} NumberOfElements {top.get('NumberOfElements')}, "
+                     f"mesh {k} has {nc} cells")
+            if name != "Mixed":
+                npc = shapes.get(f"/mesh/{k}/topology", (0, 0))[-1]
+                c.expect(top.get("NodesPerElement") == str(npc),
+                         f"results.xdmf: grid {i} NodesPerElement {top.get('NodesPerElement')}, "
+                         f"mesh {k} has {npc}")
+            item = top.find("DataItem")
+            c.expect(item is not None and (item.text or "").strip().endswith(f":/mesh/{k}/topology"),
+                     f"results.xdmf: grid {i} topology is not /mesh/{k}/topology")
+        if c.expect(geo is not None, f"results.xdmf: grid {i} has no Geometry"):
+            want = "XYZ" if gd == 3 else "XY"
+            c.expect(geo.get("GeometryType") == want,
+                     f"results.xdmf: grid {i} GeometryType {geo.get('GeometryType')}, not {want}")
+        if name == "Mixed":
+            names = [a.get("Name") for a in g.findall("Attribute")]
+            c.expect("cell_type" in names, f"results.xdmf: grid {i} (Mixed) has no cell_type")
 
 
-def check(out_dir, status, probes=None):
+def check_history_header(c, hhead, dim, probes):
+    """Columns of history.csv: step, time, 3 dim per probe, dim per reaction
+    group, then (for a model that forms cracks) fragments, cracks."""
+    c.expect(hhead[:2] == ["step", "time"], "history.csv: header does not start with step,time")
+    if dim is None:
+        dim = 3 if any(h.endswith((".uz", ".z")) for h in hhead) else 2
+    comps = "xyz"[:dim]
+    tail = ["fragments", "cracks"] if hhead[-2:] == ["fragments", "cracks"] else []
+    body = hhead[:len(hhead) - len(tail)]
+    reactions = [h for h in body if h.startswith("R.")]
+    probe_cols = body[2:len(body) - len(reactions)]
+    c.expect(body[len(body) - len(reactions):] == reactions,
+             "history.csv: reaction columns are not after the probes")
+    per_probe = 3 * dim
+    if c.expect(len(probe_cols) % per_probe == 0,
+                f"history.csv: not {per_probe} columns per probe ({dim}D)"):
+        suffixes = [q + d for q in "uva" for d in comps]
+        for j in range(0, len(probe_cols), per_probe):
+            block = probe_cols[j:j + per_probe]
+            name = block[0].rsplit(".", 1)[0]
+            want = [f"{name}.{q}" for q in suffixes]
+            c.expect(block == want,
+                     f"history.csv: probe columns {','.join(block)} are not {','.join(want)}")
+    c.expect(len(reactions) % dim == 0 and all(
+        all(h == f"{grp[0][:-2]}.{d}" for h, d in zip(grp, comps))
+        for grp in (reactions[j:j + dim] for j in range(0, len(reactions), dim))),
+        f"history.csv: reaction columns {','.join(reactions)} are not "
+        + ",".join(f"R.<group>.{d}" for d in comps) + (" pairs" if dim == 2 else " triples"))
+    if probes is not None:
+        want = [f"{p}.{q}{d}" for p in probes for q in "uva" for d in comps]
+        c.expect(probe_cols == want,
+                 f"history.csv: probe columns {','.join(probe_cols)} are not {','.join(want)}")
+    return tail
+
+
+def check(out_dir, status, probes=None, dim=None):
     c = Checker()
     if not c.expect(os.path.isdir(out_dir), f"{out_dir} is not a folder"):
         return c.failures
@@ -222,18 +410,11 @@ def check(out_dir, status, probes=None):
                                 f"energy.csv: step {r[0]}: damping + friction + fracture + topology + plastic "
                                 f"= {parts} is not dissipated = {v['dissipated']}"):
                     break
+    # results.h5 first: its geometry tells the dimension of history.csv.
+    frames, shapes, meshes, dim = check_h5(c, os.path.join(out_dir, "results.h5"), dim)
     hhead, hrows = read_csv(c, os.path.join(out_dir, "history.csv"))
     if hhead:
-        c.expect(hhead[:2] == ["step", "time"], "history.csv: header does not start with step,time")
-        # step, time, 6 columns per probe, R.<group>.x/y, then (for a
-        # model that forms cracks) fragments, cracks.
-        tail = ["fragments", "cracks"] if hhead[-2:] == ["fragments", "cracks"] else []
-        body = hhead[:len(hhead) - len(tail)]
-        reactions = [h for h in body if h.startswith("R.")]
-        probe_cols = body[2:len(body) - len(reactions)]
-        c.expect(body[len(body) - len(reactions):] == reactions,
-                 "history.csv: reaction columns are not after the probes")
-        c.expect(len(probe_cols) % 6 == 0, "history.csv: not 6 columns per probe")
+        tail = check_history_header(c, hhead, dim, probes)
         if tail and hrows:
             # The fragment count never falls (bodies do not merge) and
             # agrees with run.json at the end.
@@ -251,14 +432,6 @@ def check(out_dir, status, probes=None):
                 c.expect(frac.get("min_jacobian", 0) > 0,
                          f"run.json: fracture.min_jacobian = {frac.get('min_jacobian')}: an element "
                          "is inverted")
-        c.expect(len(reactions) % 2 == 0 and all(
-            a.endswith(".x") and b.endswith(".y") and a[:-2] == b[:-2]
-            for a, b in zip(reactions[::2], reactions[1::2])),
-            f"history.csv: reaction columns {','.join(reactions)} are not R.<group>.x,R.<group>.y pairs")
-        if probes is not None:
-            want = [f"{p}.{q}" for p in probes for q in ("ux", "uy", "vx", "vy", "ax", "ay")]
-            c.expect(probe_cols == want,
-                     f"history.csv: probe columns {','.join(probe_cols)} are not {','.join(want)}")
     c.expect(len(erows) == len(hrows), f"energy.csv has {len(erows)} rows, history.csv {len(hrows)}")
     c.expect(run.get("history_rows") == len(erows),
              f"run.json: history_rows {run.get('history_rows')} but energy.csv has {len(erows)} rows")
@@ -275,10 +448,16 @@ def check(out_dir, status, probes=None):
             c.expect(abs(float(erows[-1][1]) - run.get("end_time", -1)) <= 1e-9 * max(1e-300, abs(run.get("end_time", 1))),
                      "energy.csv: the last row is not at run.json's end_time")
 
-    frames, shapes = check_h5(c, os.path.join(out_dir, "results.h5"))
     c.expect(run.get("frames") == len(frames),
              f"run.json: frames {run.get('frames')} but results.h5 has {len(frames)}")
-    check_xdmf(c, os.path.join(out_dir, "results.xdmf"), frames, shapes)
+    if status == "completed" and frames and frames[max(frames)][2] in meshes:
+        # The last frame is at the last station: its mesh is the final one.
+        k = frames[max(frames)][2]
+        nn, nc = meshes[k][:2]
+        c.expect(run.get("nodes") == nn and run.get("elements") == nc,
+                 f"run.json: nodes {run.get('nodes')}, elements {run.get('elements')}, but the "
+                 f"last frame's mesh {k} has {nn} nodes, {nc} cells")
+    check_xdmf(c, os.path.join(out_dir, "results.xdmf"), frames, shapes, meshes)
     if frames and erows:
         last_frame = max(s for _, s, _ in frames.values())
         if status == "interrupted":
@@ -296,8 +475,10 @@ def main():
     ap.add_argument("dir")
     ap.add_argument("--status", required=True, choices=["completed", "diverged", "interrupted"])
     ap.add_argument("--probes", help="comma-separated probe names expected in history.csv")
+    ap.add_argument("--dim", type=int, choices=[2, 3],
+                    help="expected dimension (default: that of /mesh/0/geometry)")
     a = ap.parse_args()
-    failures = check(a.dir, a.status, a.probes.split(",") if a.probes else None)
+    failures = check(a.dir, a.status, a.probes.split(",") if a.probes else None, a.dim)
     if failures:
         print(f"{a.dir}: {len(failures)} check(s) failed:", file=sys.stderr)
         for f in failures:

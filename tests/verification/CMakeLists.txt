@@ -28,3 +28,4 @@ fdem_add_gtest(test_verification_fragmentation SOURCES test_fragmentation.cpp LA
   PROPERTIES ENVIRONMENT FDEM_VERIFICATION_OUT=${FDEM_VERIFICATION_OUT})
 fdem_add_gtest(test_verification_wave_bar_3d SOURCES test_wave_bar_3d.cpp LABELS verification)
 fdem_add_gtest(test_verification_cantilever_3d SOURCES test_cantilever_3d.cpp LABELS verification)
+fdem_add_gtest(test_verification_crack_band_3d SOURCES test_crack_band_3d.cpp LABELS verification)

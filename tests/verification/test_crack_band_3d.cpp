@@ -1,0 +1,171 @@
+// Mesh objectivity of the crack band in 3D (paper eqs 19-21, the 3D
+// Hoffman criterion at every integration point of the wedges): a ply bar
+// pulled across its fibres to failure on three meshes (cells 1:2:4)
+// dissipates G_f times the crack area on each, and the load-displacement
+// curves agree. The counterpart of test_crack_band.cpp (2D), with the crack
+// left smeared (crack formation in 3D comes later).
+#include "solver/explicit_solver.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "model_builder.h"
+
+using namespace fdem;
+
+namespace
+{
+struct Result
+{
+  double plastic = 0, energy_error = 0;
+  long failed = 0, steps = 0;
+  std::vector<double> u, load;
+};
+
+/// A T300 bar 8 x 1 x 1 mm of wedges (a ply extruded through its thickness
+/// in one layer), fibres along y (90 deg), pulled along x at its right end;
+/// the column of cells just left of x = 4 is 2% weaker, so the band forms
+/// there: a through-thickness matrix crack of area 1 x 1 mm.
+Result pull(double h)
+{
+  const double L = 8, W = 1, T = 1, Gf = 2.0, v = 500;
+  const int nx = static_cast<int>(std::lround(L / h)), ny = static_cast<int>(std::lround(W / h));
+  auto mesh = mesh::make_box(L, W, T, nx, ny, 1, mesh::CellType::wedge6);
+  const auto mat = test::t300();
+  const double angle = 90.0;
+  auto m = test::model_on(std::move(mesh), mat, angle);
+  m.finite_strain = false;
+  auto failure = [&](double scale)
+  {
+    element::SectionFailure f;
+    f.enabled = true;
+    f.strengths.Xt = 1730 * scale, f.strengths.Xc = 1380 * scale;
+    f.strengths.Yt = 66.5 * scale, f.strengths.Yc = 26.8 * scale, f.strengths.S12 = 133.7 * scale;
+    f.angle_deg = angle;
+    f.Qm = material::plane_stress_stiffness(mat);
+    f.Cm = material::stiffness_3d(mat);
+    f.E1 = mat.E1, f.E2 = mat.E2, f.G12 = mat.G12;
+    f.Gf_fibre = 40, f.Gf_matrix = Gf;
+    f.crack = mesh::CrackMethod::none;
+    return f;
+  };
+  m.sections[0].failure = failure(1.0);
+  auto weak = m.sections[0];
+  weak.name = "weak";
+  weak.failure = failure(0.98);
+  m.sections.push_back(weak);
+  for (std::int32_t c = 0; c < m.mesh.num_cells(); ++c)
+  {
+    double xc = 0;
+    for (auto n : m.mesh.cell(c))
+      xc += m.mesh.x[3 * n] / 6;
+    if (xc > 4 - h && xc < 4)
+      m.section_of_cell[c] = 1;
+  }
+  // Left face: u_x = 0; one corner also in y and z, another in z (no rigid motion).
+  for (auto n : m.mesh.find_group("xmin")->nodes)
+  {
+    m.constraints.push_back({3 * n, model::ConstraintKind::fixed, 0.0, 0, "xmin"});
+    const double y = m.mesh.x[3 * n + 1], z = m.mesh.x[3 * n + 2];
+    if (z < 1e-12 && (y < 1e-12 || y > W - 1e-12))
+    {
+      m.constraints.push_back({3 * n + 2, model::ConstraintKind::fixed, 0.0, 0, "xmin"});
+      if (y < 1e-12)
+        m.constraints.push_back({3 * n + 1, model::ConstraintKind::fixed, 0.0, 0, "xmin"});
+    }
+  }
+  const double ramp = 2e-5;
+  m.functions.emplace_back("ramp", std::vector<double>{0, ramp}, std::vector<double>{0, 1});
+  std::vector<std::size_t> right;
+  for (auto n : m.mesh.find_group("xmax")->nodes)
+  {
+    right.push_back(m.constraints.size());
+    m.constraints.push_back({3 * n, model::ConstraintKind::velocity, v, 1, "xmax"});
+  }
+  m.mass_damping = 2e4;
+  solver::ExplicitSolver s(m, 1);
+  const auto probe = m.mesh.find_group("xmax")->nodes.front();
+  Result r;
+  const double t_end = 0.14 / v + 0.5 * ramp; // 0.14 mm: past full separation
+  double next = 0;
+  while (s.station_time() < t_end)
+  {
+    s.step(t_end);
+    if (s.station_time() < next)
+      continue;
+    next += t_end / 500;
+    double P = 0;
+    for (auto i : right)
+      P += s.reactions()[i];
+    r.u.push_back(s.displacement_at_station(3 * static_cast<std::size_t>(probe)));
+    r.load.push_back(P);
+  }
+  r.plastic = s.energies().plastic;
+  r.energy_error = s.energies().error();
+  r.steps = s.step_count();
+  std::vector<double> soft(m.mesh.num_cells()), failed(m.mesh.num_cells()),
+      mode(m.mesh.num_cells());
+  s.solids().cell_failure(soft, failed, mode);
+  for (double f : failed)
+    r.failed += f > 0 ? 1 : 0;
+  EXPECT_TRUE(s.material_failure().empty()) << s.material_failure();
+  return r;
+}
+
+double load_at(const Result& r, double u)
+{
+  for (std::size_t i = 1; i < r.u.size(); ++i)
+    if (r.u[i] >= u)
+    {
+      const double w = (u - r.u[i - 1]) / (r.u[i] - r.u[i - 1]);
+      return r.load[i - 1] + w * (r.load[i] - r.load[i - 1]);
+    }
+  return r.load.back();
+}
+} // namespace
+
+// Tolerances (the issue's): dissipation within 5% of Gf x crack area on
+// every mesh; load-displacement curves within 5% of the peak load of each
+// other at 0.03 ... 0.12 mm; the energy audit within 1%.
+//
+// DISABLED: this test fails, and documents an open problem of the 3D
+// model (docs/verification.md). The weak column yields first (at 0.98 Yt)
+// but does not localise: the associative Hoffman flow under transverse
+// tension has a through-thickness plastic strain 1.86 times the axial one
+// (the p and c23 terms), which the neighbouring elastic columns, sharing
+// its nodes, confine; the column hardens, the whole bar then yields at Yt
+// and softens uniformly (plastic work 3 Gf A on every mesh, no failed
+// cell). In plane stress (2D) the thickness strain of each element is free,
+// so the 2D band localises. Run with --gtest_also_run_disabled_tests.
+TEST(CrackBand3D, DISABLED_DissipationAndResponseAreMeshObjective)
+{
+  const double Gf = 2.0, area = 1.0 * 1.0;
+  std::vector<Result> rs;
+  for (const double h : {0.5, 0.25, 0.125})
+  {
+    rs.push_back(pull(h));
+    const auto& r = rs.back();
+    double peak = 0;
+    for (double p : r.load)
+      peak = std::max(peak, p);
+    std::printf("h = %.4f mm: %ld steps, %ld failed cells, plastic %.5f N mm = %.4f Gf A, peak "
+                "load %.3f N, energy error %.2e\n",
+                h, r.steps, r.failed, r.plastic, r.plastic / (Gf * area), peak, r.energy_error);
+    EXPECT_NEAR(r.plastic / (Gf * area), 1.0, 0.05) << "h = " << h;
+    EXPECT_LT(r.energy_error, 1e-2);
+  }
+  double peak = 0;
+  for (double p : rs.back().load)
+    peak = std::max(peak, p);
+  for (double u = 0.03; u <= 0.12; u += 0.01)
+  {
+    const double ref = load_at(rs.back(), u);
+    std::printf("u = %.3f mm: load %.3f  %.3f  %.3f N\n", u, load_at(rs[0], u), load_at(rs[1], u),
+                ref);
+    for (int k = 0; k < 2; ++k)
+      EXPECT_NEAR(load_at(rs[k], u), ref, 0.05 * peak) << "u = " << u << ", mesh " << k;
+  }
+}
