@@ -29,3 +29,10 @@ fdem_add_gtest(test_verification_fragmentation SOURCES test_fragmentation.cpp LA
 fdem_add_gtest(test_verification_wave_bar_3d SOURCES test_wave_bar_3d.cpp LABELS verification)
 fdem_add_gtest(test_verification_cantilever_3d SOURCES test_cantilever_3d.cpp LABELS verification)
 fdem_add_gtest(test_verification_crack_band_3d SOURCES test_crack_band_3d.cpp LABELS verification)
+# 3D DCB (non-matching wedge arms, model-file path) against beam theory;
+# the mesh study (2, 3, 4 layers per arm) runs with the label "long".
+fdem_add_gtest(test_verification_dcb_3d SOURCES test_dcb_3d.cpp delamination_support.cpp LABELS verification
+  PROPERTIES ENVIRONMENT FDEM_VERIFICATION_OUT=${FDEM_VERIFICATION_OUT})
+fdem_add_gtest(test_verification_dcb_3d_long SOURCES test_dcb_3d.cpp delamination_support.cpp LABELS long
+  DEFINITIONS FDEM_LONG_VERIFICATION TIMEOUT 2400
+  PROPERTIES ENVIRONMENT FDEM_VERIFICATION_OUT=${FDEM_VERIFICATION_OUT})
