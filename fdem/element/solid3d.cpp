@@ -112,6 +112,28 @@ inline void stress_from(const double* c, const double e[6], double s[6])
   s[5] = c[11] * e[4] + c[12] * e[5];
 }
 
+/// Green-Lagrange (FINITE) or small strain of the displacement gradient H,
+/// Voigt [xx, yy, zz, xy, yz, xz] with engineering shear:
+/// E = 1/2 (H + H^T + H^T H).
+template <bool FINITE> inline void strain_from(const double H[3][3], double E[6])
+{
+  E[0] = H[0][0], E[1] = H[1][1], E[2] = H[2][2];
+  E[3] = H[0][1] + H[1][0], E[4] = H[1][2] + H[2][1], E[5] = H[0][2] + H[2][0];
+  if constexpr (FINITE)
+  {
+    double HtH[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int j = i; j < 3; ++j)
+        HtH[i][j] = H[0][i] * H[0][j] + H[1][i] * H[1][j] + H[2][i] * H[2][j];
+    E[0] += 0.5 * HtH[0][0];
+    E[1] += 0.5 * HtH[1][1];
+    E[2] += 0.5 * HtH[2][2];
+    E[3] += HtH[0][1];
+    E[4] += HtH[1][2];
+    E[5] += HtH[0][2];
+  }
+}
+
 /// Forces of elements [e0, e1) of one group. NPC nodes, NGP points.
 template <int NPC, int NGP, bool FINITE, bool ENERGY>
 double solid_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __restrict conn,
@@ -141,22 +163,8 @@ double solid_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __rest
             s += ue[i][a] * g[j * NPC + a];
           H[i][j] = s;
         }
-      double E[6] = {H[0][0],           H[1][1],           H[2][2],
-                     H[0][1] + H[1][0], H[1][2] + H[2][1], H[0][2] + H[2][0]};
-      if constexpr (FINITE)
-      {
-        // E = 1/2 (H + H^T + H^T H): add the quadratic part.
-        double HtH[3][3];
-        for (int i = 0; i < 3; ++i)
-          for (int j = i; j < 3; ++j)
-            HtH[i][j] = H[0][i] * H[0][j] + H[1][i] * H[1][j] + H[2][i] * H[2][j];
-        E[0] += 0.5 * HtH[0][0];
-        E[1] += 0.5 * HtH[1][1];
-        E[2] += 0.5 * HtH[2][2];
-        E[3] += HtH[0][1];
-        E[4] += HtH[1][2];
-        E[5] += HtH[0][2];
-      }
+      double E[6];
+      strain_from<FINITE>(H, E);
       double S[6];
       stress_from(c, E, S);
       const double w = g[3 * NPC];
@@ -234,21 +242,8 @@ double solid_forces_failure(std::int32_t e0, std::int32_t e1, const std::int32_t
             sum += ue[i][a] * g[j * NPC + a];
           H[i][j] = sum;
         }
-      double E[6] = {H[0][0],           H[1][1],           H[2][2],
-                     H[0][1] + H[1][0], H[1][2] + H[2][1], H[0][2] + H[2][0]};
-      if constexpr (FINITE)
-      {
-        double HtH[3][3];
-        for (int i = 0; i < 3; ++i)
-          for (int j = i; j < 3; ++j)
-            HtH[i][j] = H[0][i] * H[0][j] + H[1][i] * H[1][j] + H[2][i] * H[2][j];
-        E[0] += 0.5 * HtH[0][0];
-        E[1] += 0.5 * HtH[1][1];
-        E[2] += 0.5 * HtH[2][2];
-        E[3] += HtH[0][1];
-        E[4] += HtH[1][2];
-        E[5] += HtH[0][2];
-      }
+      double E[6];
+      strain_from<FINITE>(H, E);
       double S[6];
       stress_from(c, E, S);
       const double w = g[3 * NPC];
@@ -477,18 +472,8 @@ double affine_wedge_forces(std::int32_t e0, std::int32_t e1, const std::int32_t*
         for (int i = 0; i < 3; ++i)
           for (int j = 0; j < 3; ++j)
             H[i][j] = Hm[i][j] + z * Hd[i][j];
-        double E[6] = {H[0][0],           H[1][1],           H[2][2],
-                       H[0][1] + H[1][0], H[1][2] + H[2][1], H[0][2] + H[2][0]};
-        double HtH[3][3];
-        for (int i = 0; i < 3; ++i)
-          for (int j = i; j < 3; ++j)
-            HtH[i][j] = H[0][i] * H[0][j] + H[1][i] * H[1][j] + H[2][i] * H[2][j];
-        E[0] += 0.5 * HtH[0][0];
-        E[1] += 0.5 * HtH[1][1];
-        E[2] += 0.5 * HtH[2][2];
-        E[3] += HtH[0][1];
-        E[4] += HtH[1][2];
-        E[5] += HtH[0][2];
+        double E[6];
+        strain_from<true>(H, E);
         double S[6];
         stress_from(c, E, S);
         if constexpr (ENERGY)
