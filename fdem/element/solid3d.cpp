@@ -134,6 +134,45 @@ template <bool FINITE> inline void strain_from(const double H[3][3], double E[6]
   }
 }
 
+/// H = du/dX at a point: H_ij = sum_a u_ia dN_a/dx_j, g holding dN/dx,
+/// dN/dy, dN/dz (NPC each).
+template <int NPC>
+inline void point_gradient(const double (&ue)[3][NPC], const double* g, double H[3][3])
+{
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+    {
+      double sum = 0;
+      for (int a = 0; a < NPC; ++a)
+        sum += ue[i][a] * g[j * NPC + a];
+      H[i][j] = sum;
+    }
+}
+
+/// w P: the first Piola-Kirchhoff stress (I + H) S (FINITE) or S, times w.
+template <bool FINITE>
+inline void first_piola(const double H[3][3], const double S[6], double w, double P[3][3])
+{
+  const double St[3][3] = {{S[0], S[3], S[5]}, {S[3], S[1], S[4]}, {S[5], S[4], S[2]}};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+    {
+      double pv = St[i][j];
+      if constexpr (FINITE)
+        pv += H[i][0] * St[0][j] + H[i][1] * St[1][j] + H[i][2] * St[2][j];
+      P[i][j] = w * pv;
+    }
+}
+
+/// fe_ia += sum_j P_ij dN_a/dx_j at a point.
+template <int NPC>
+inline void add_point_forces(const double P[3][3], const double* g, double (&fe)[3][NPC])
+{
+  for (int i = 0; i < 3; ++i)
+    for (int a = 0; a < NPC; ++a)
+      fe[i][a] += P[i][0] * g[a] + P[i][1] * g[NPC + a] + P[i][2] * g[2 * NPC + a];
+}
+
 /// Forces of elements [e0, e1) of one group. NPC nodes, NGP points.
 template <int NPC, int NGP, bool FINITE, bool ENERGY>
 double solid_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __restrict conn,
@@ -155,14 +194,7 @@ double solid_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __rest
     {
       const double* g = geom + (static_cast<std::size_t>(e) * NGP + q) * G;
       double H[3][3];
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-        {
-          double s = 0;
-          for (int a = 0; a < NPC; ++a)
-            s += ue[i][a] * g[j * NPC + a];
-          H[i][j] = s;
-        }
+      point_gradient<NPC>(ue, g, H);
       double E[6];
       strain_from<FINITE>(H, E);
       double S[6];
@@ -172,20 +204,10 @@ double solid_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __rest
         energy +=
             0.5 * w *
             (S[0] * E[0] + S[1] * E[1] + S[2] * E[2] + S[3] * E[3] + S[4] * E[4] + S[5] * E[5]);
-      // P = F S (first Piola-Kirchhoff), times the weight.
-      const double St[3][3] = {{S[0], S[3], S[5]}, {S[3], S[1], S[4]}, {S[5], S[4], S[2]}};
+      // w P = w F S (first Piola-Kirchhoff), assembled into the element forces.
       double P[3][3];
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-        {
-          double p = St[i][j];
-          if constexpr (FINITE)
-            p += H[i][0] * St[0][j] + H[i][1] * St[1][j] + H[i][2] * St[2][j];
-          P[i][j] = w * p;
-        }
-      for (int i = 0; i < 3; ++i)
-        for (int a = 0; a < NPC; ++a)
-          fe[i][a] += P[i][0] * g[a] + P[i][1] * g[NPC + a] + P[i][2] * g[2 * NPC + a];
+      first_piola<FINITE>(H, S, w, P);
+      add_point_forces<NPC>(P, g, fe);
     }
     for (int a = 0; a < NPC; ++a)
       for (int i = 0; i < 3; ++i)
@@ -234,14 +256,7 @@ double solid_forces_failure(std::int32_t e0, std::int32_t e1, const std::int32_t
     {
       const double* g = geom + (static_cast<std::size_t>(e) * NGP + q) * G;
       double H[3][3];
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-        {
-          double sum = 0;
-          for (int a = 0; a < NPC; ++a)
-            sum += ue[i][a] * g[j * NPC + a];
-          H[i][j] = sum;
-        }
+      point_gradient<NPC>(ue, g, H);
       double E[6];
       strain_from<FINITE>(H, E);
       double S[6];
@@ -326,19 +341,10 @@ double solid_forces_failure(std::int32_t e0, std::int32_t e1, const std::int32_t
       }
       if constexpr (ENERGY)
         energy += we;
-      const double St[3][3] = {{S[0], S[3], S[5]}, {S[3], S[1], S[4]}, {S[5], S[4], S[2]}};
+      // w P = w F S (first Piola-Kirchhoff), assembled into the element forces.
       double P[3][3];
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-        {
-          double pv = St[i][j];
-          if constexpr (FINITE)
-            pv += H[i][0] * St[0][j] + H[i][1] * St[1][j] + H[i][2] * St[2][j];
-          P[i][j] = w * pv;
-        }
-      for (int i = 0; i < 3; ++i)
-        for (int a = 0; a < NPC; ++a)
-          fe[i][a] += P[i][0] * g[a] + P[i][1] * g[NPC + a] + P[i][2] * g[2 * NPC + a];
+      first_piola<FINITE>(H, S, w, P);
+      add_point_forces<NPC>(P, g, fe);
     }
     for (int a = 0; a < NPC; ++a)
       for (int i = 0; i < 3; ++i)
@@ -480,10 +486,7 @@ double affine_wedge_forces(std::int32_t e0, std::int32_t e1, const std::int32_t*
           energy +=
               0.5 * w *
               (S[0] * E[0] + S[1] * E[1] + S[2] * E[2] + S[3] * E[3] + S[4] * E[4] + S[5] * E[5]);
-        const double St[3][3] = {{S[0], S[3], S[5]}, {S[3], S[1], S[4]}, {S[5], S[4], S[2]}};
-        for (int i = 0; i < 3; ++i)
-          for (int j = 0; j < 3; ++j)
-            Pq[q][i][j] = St[i][j] + H[i][0] * St[0][j] + H[i][1] * St[1][j] + H[i][2] * St[2][j];
+        first_piola<true>(H, S, 1.0, Pq[q]);
       }
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j)
@@ -980,27 +983,35 @@ void Solid3D::add_internal_forces(std::span<const double> u, std::span<double> f
   double diss_local = 0;
   std::int32_t bad = -1;
   double bad_stress[6] = {};
+  // Every block of every colour of a group runs the group's kernel.
+  auto run_blocks = [&](const Group& grp, auto&& kernel)
+  {
+    const auto ne = static_cast<std::int32_t>(grp.cell.size());
+    const std::int32_t bs = grp.schedule.block_size;
+    for (int c = 0; c < grp.schedule.num_colours(); ++c)
+    {
+      const std::int32_t b0 = grp.schedule.colour_offsets[c],
+                         b1 = grp.schedule.colour_offsets[c + 1];
+#pragma omp for schedule(static)
+      for (std::int32_t i = b0; i < b1; ++i)
+      {
+        const std::int32_t e0 = grp.schedule.blocks[i] * bs;
+        e_local += kernel(e0, std::min(ne, e0 + bs));
+      }
+    }
+  };
   for (const auto& grp : groups_)
   {
     if (has_failure_)
     {
       const FailureKernel fk = failure_kernel_for(grp.type, finite_, energy);
       FailureContext ctx{fdata_.data(), &state_, lc_.data(), grp.cell.data(), grp.gp_offset};
-      const auto ne = static_cast<std::int32_t>(grp.cell.size());
-      const std::int32_t bs = grp.schedule.block_size;
-      for (int c = 0; c < grp.schedule.num_colours(); ++c)
-      {
-        const std::int32_t b0 = grp.schedule.colour_offsets[c],
-                           b1 = grp.schedule.colour_offsets[c + 1];
-#pragma omp for schedule(static)
-        for (std::int32_t i = b0; i < b1; ++i)
-        {
-          const std::int32_t blk = grp.schedule.blocks[i];
-          const std::int32_t e0 = blk * bs, e1 = std::min(ne, e0 + bs);
-          e_local += fk(e0, e1, grp.conn.data(), grp.geom.data(), grp.section.data(), ctab_.data(),
-                        u.data(), f.data(), ctx);
-        }
-      }
+      run_blocks(grp,
+                 [&](std::int32_t e0, std::int32_t e1)
+                 {
+                   return fk(e0, e1, grp.conn.data(), grp.geom.data(), grp.section.data(),
+                             ctab_.data(), u.data(), f.data(), ctx);
+                 });
       diss_local += ctx.dissipation;
       if (ctx.bad >= 0 && bad < 0)
       {
@@ -1010,22 +1021,12 @@ void Solid3D::add_internal_forces(std::span<const double> u, std::span<double> f
       continue;
     }
     const Kernel k = kernel_for(grp.type, grp.affine, grp.zaligned, finite_, energy);
-    const auto ne = static_cast<std::int32_t>(grp.cell.size());
-    const std::int32_t bs = grp.schedule.block_size;
-    const int ncol = grp.schedule.num_colours();
-    for (int c = 0; c < ncol; ++c)
-    {
-      const std::int32_t b0 = grp.schedule.colour_offsets[c],
-                         b1 = grp.schedule.colour_offsets[c + 1];
-#pragma omp for schedule(static)
-      for (std::int32_t i = b0; i < b1; ++i)
-      {
-        const std::int32_t blk = grp.schedule.blocks[i];
-        const std::int32_t e0 = blk * bs, e1 = std::min(ne, e0 + bs);
-        e_local += k(e0, e1, grp.conn.data(), grp.geom.data(), grp.section.data(), ctab_.data(),
-                     u.data(), f.data());
-      }
-    }
+    run_blocks(grp,
+               [&](std::int32_t e0, std::int32_t e1)
+               {
+                 return k(e0, e1, grp.conn.data(), grp.geom.data(), grp.section.data(),
+                          ctab_.data(), u.data(), f.data());
+               });
   }
   if (energy)
     energy_slot[omp_get_thread_num()] += e_local;
