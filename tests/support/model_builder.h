@@ -37,6 +37,22 @@ inline material::ElasticMaterial t300()
   return m;
 }
 
+/// T800/P2302-19 (paper Table 2, with the library's assumed G12, G23, nu23).
+inline material::ElasticMaterial t800()
+{
+  material::ElasticMaterial m;
+  m.name = "T800/P2302-19";
+  m.orthotropic = true;
+  m.E1 = 152400;
+  m.E2 = m.E3 = 10700;
+  m.G12 = m.G13 = 5600;
+  m.G23 = 3700;
+  m.nu12 = m.nu13 = 0.35;
+  m.nu23 = 0.45;
+  m.rho = 1.55e-9;
+  return m;
+}
+
 /// A model on a given mesh, one section, no loads or constraints.
 inline model::Model model_on(mesh::Mesh mesh, const material::ElasticMaterial& mat,
                              double angle = 0, double thickness = 1)
