@@ -17,6 +17,7 @@ add_library(fdem
   model/time_function.cpp
   mesh/bodies.cpp
   mesh/crack_former.cpp
+  mesh/crack_former_3d.cpp
   contact/penalty_contact.cpp
   contact/penalty_contact_3d.cpp
   contact/cohesive_law.cpp

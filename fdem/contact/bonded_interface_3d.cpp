@@ -3,6 +3,7 @@
 #include "contact/triangle_geometry.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -405,6 +406,180 @@ double BondedInterfaces3D::max_omega_squared(std::span<const double> node_mass) 
   for (std::size_t i = 0; i < node_.size(); ++i)
     w2 = std::max(w2, 4.0 * specs_[spec_[i]].law.penalty * area_[i] / node_mass[node_[i]]);
   return w2;
+}
+
+void BondedInterfaces3D::remap(const mesh::BoundaryFaces& boundary, std::span<const double> x0,
+                               std::int32_t num_old_nodes,
+                               std::span<const mesh::NodeRecipe> new_nodes)
+{
+  const auto nn = static_cast<std::int32_t>(x0.size() / 3);
+  bonded_.resize(static_cast<std::size_t>(nn), 0);
+  bond_count_.resize(static_cast<std::size_t>(nn), 0);
+  if (new_nodes.empty() || node_.empty())
+    return;
+  auto P = [&](std::int32_t n) { return &x0[3 * static_cast<std::size_t>(n)]; };
+  std::vector<std::int32_t> origin(static_cast<std::size_t>(nn));
+  std::iota(origin.begin(), origin.begin() + num_old_nodes, 0);
+  for (std::size_t k = 0; k < new_nodes.size(); ++k)
+    origin[num_old_nodes + k] = origin[new_nodes[k].a];
+  auto dist = [&](std::int32_t a, std::int32_t b)
+  {
+    double s = 0;
+    for (int d = 0; d < 3; ++d)
+      s += (P(a)[d] - P(b)[d]) * (P(a)[d] - P(b)[d]);
+    return std::sqrt(s);
+  };
+  auto normal = [&](const std::int32_t* t, double* n)
+  {
+    double e1[3], e2[3];
+    for (int d = 0; d < 3; ++d)
+      e1[d] = P(t[1])[d] - P(t[0])[d], e2[d] = P(t[2])[d] - P(t[0])[d];
+    cross3(e1, e2, n);
+    const double l = std::sqrt(dot3(n, n));
+    for (int d = 0; d < 3; ++d)
+      n[d] /= l;
+    return 0.5 * l;
+  };
+  // The boundary triangles (as build cuts them) by the sorted origins of
+  // their nodes; per node, its share of the boundary triangles (a third of
+  // the triangle's area) with their normals.
+  struct Tri
+  {
+    std::int32_t n[3];
+  };
+  auto key = [&](const std::int32_t* t)
+  {
+    std::array<std::int32_t, 3> k{origin[t[0]], origin[t[1]], origin[t[2]]};
+    std::sort(k.begin(), k.end());
+    return (static_cast<std::uint64_t>(k[0]) * 2654435761ULL) ^
+           (static_cast<std::uint64_t>(k[1]) * 40503ULL << 20) ^ static_cast<std::uint64_t>(k[2]);
+  };
+  std::unordered_multimap<std::uint64_t, Tri> by_origin;
+  std::vector<Tri> all;
+  for (std::int32_t f = 0; f < boundary.num_faces(); ++f)
+  {
+    const std::int32_t* q = &boundary.faces[4 * static_cast<std::size_t>(f)];
+    if (q[3] < 0)
+      all.push_back({{q[0], q[1], q[2]}});
+    else if (dist(q[0], q[2]) <= dist(q[1], q[3]))
+      all.push_back({{q[0], q[1], q[2]}}), all.push_back({{q[0], q[2], q[3]}});
+    else
+      all.push_back({{q[0], q[1], q[3]}}), all.push_back({{q[1], q[2], q[3]}});
+  }
+  for (const auto& t : all)
+    by_origin.emplace(key(t.n), t);
+  // Bonded triangles whose nodes changed.
+  for (std::size_t i = 0; i < node_.size(); ++i)
+  {
+    std::int32_t* tn = &tri_[3 * i];
+    double n0[3];
+    normal(tn, n0);
+    const auto range = by_origin.equal_range(key(tn));
+    bool same = false;
+    const Tri* pick = nullptr;
+    for (auto it = range.first; it != range.second; ++it)
+    {
+      const auto& t = it->second;
+      const std::int32_t ot[3] = {origin[t.n[0]], origin[t.n[1]], origin[t.n[2]]};
+      const std::int32_t on[3] = {origin[tn[0]], origin[tn[1]], origin[tn[2]]};
+      if (!std::is_permutation(ot, ot + 3, on))
+        continue; // a collision of the key
+      double n1[3];
+      normal(t.n, n1);
+      if (dot3(n0, n1) < 0.5)
+        continue;
+      same = same || (std::is_permutation(t.n, t.n + 3, tn));
+      if (!pick)
+        pick = &t;
+    }
+    if (same || !pick)
+      continue;
+    // Same orientation: the node of each origin in turn (weights unchanged).
+    std::int32_t out[3];
+    for (int j = 0; j < 3; ++j)
+      for (int l = 0; l < 3; ++l)
+        if (origin[pick->n[l]] == origin[tn[j]])
+          out[j] = pick->n[l];
+    std::copy(out, out + 3, tn);
+  }
+  // Bonded nodes with copies: the bond shared by tributary area on the
+  // interface side (boundary triangles facing the bonded triangle).
+  std::vector<std::vector<std::int32_t>> copies_of(static_cast<std::size_t>(num_old_nodes));
+  bool any = false;
+  for (std::size_t k = 0; k < new_nodes.size(); ++k)
+    if (origin[num_old_nodes + k] < num_old_nodes)
+    {
+      copies_of[origin[num_old_nodes + k]].push_back(num_old_nodes + static_cast<std::int32_t>(k));
+      any = true;
+    }
+  if (!any)
+    return;
+  std::vector<std::int32_t> tri_off(static_cast<std::size_t>(nn) + 1, 0), tri_of;
+  for (const auto& t : all)
+    for (auto n : t.n)
+      ++tri_off[n + 1];
+  std::partial_sum(tri_off.begin(), tri_off.end(), tri_off.begin());
+  tri_of.resize(tri_off.back());
+  {
+    std::vector<std::int32_t> fill(tri_off.begin(), tri_off.end() - 1);
+    for (std::size_t t = 0; t < all.size(); ++t)
+      for (auto n : all[t].n)
+        tri_of[fill[n]++] = static_cast<std::int32_t>(t);
+  }
+  auto share = [&](std::int32_t m, const double* facing)
+  {
+    double a = 0;
+    for (std::int32_t q = tri_off[m]; q < tri_off[m + 1]; ++q)
+    {
+      double nt[3];
+      const double area = normal(all[tri_of[q]].n, nt);
+      if (dot3(nt, facing) < -0.5)
+        a += area / 3;
+    }
+    return a;
+  };
+  const std::size_t nb0 = node_.size();
+  for (std::size_t i = 0; i < nb0; ++i)
+  {
+    const std::int32_t n = node_[i];
+    if (n >= num_old_nodes || copies_of[n].empty())
+      continue;
+    double facing[3];
+    normal(&tri_[3 * i], facing);
+    double total = share(n, facing);
+    std::vector<double> part;
+    for (auto m : copies_of[n])
+      part.push_back(share(m, facing)), total += part.back();
+    if (!(total > 0))
+      continue;
+    const double a0 = area_[i];
+    area_[i] = a0 * share(n, facing) / total;
+    for (std::size_t j = 0; j < copies_of[n].size(); ++j)
+    {
+      if (!(part[j] > 0))
+        continue;
+      node_.push_back(copies_of[n][j]);
+      spec_.push_back(spec_[i]);
+      for (int l = 0; l < 3; ++l)
+        tri_.push_back(tri_[3 * i + l]);
+      w_.push_back(w_[2 * i]);
+      w_.push_back(w_[2 * i + 1]);
+      area_.push_back(a0 * part[j] / total);
+      gn0_.push_back(gn0_[i]);
+      state_.push_back(state_[i]);
+    }
+  }
+  std::fill(bond_count_.begin(), bond_count_.end(), 0);
+  for (std::size_t i = 0; i < node_.size(); ++i)
+    if (state_[i].damage < 1)
+      ++bond_count_[node_[i]];
+  for (std::int32_t n = 0; n < nn; ++n)
+    bonded_[n] = bond_count_[n] > 0;
+  for (auto* v : {&damage_out_, &dn_out_, &dt_out_, &mix_out_})
+    v->resize(node_.size(), 0.0);
+  for (std::size_t i = nb0; i < node_.size(); ++i)
+    damage_out_[i] = state_[i].damage;
+  stats_.bonds = static_cast<std::int64_t>(node_.size());
 }
 
 void BondedInterfaces3D::renumber_nodes(std::span<const std::int32_t> new_node)

@@ -12,6 +12,7 @@
 #include "contact/bonded_interface.h"
 #include "contact/cohesive_law.h"
 #include "mesh/bodies.h"
+#include "mesh/crack_former.h"
 
 #include <cstdint>
 #include <span>
@@ -48,6 +49,17 @@ public:
   /// Nodes that still hold an intact (not failed) bond: contact leaves them
   /// to the bond.
   std::span<const std::uint8_t> bonded_nodes() const { return bonded_; }
+
+  /// Carry the bonds over a node separation (mesh::separate_faces_3d): the
+  /// mesh's boundary faces after it, reference positions x0 (3 per node),
+  /// the copies made (new_nodes, after num_old_nodes). A bonded triangle
+  /// whose nodes were separated moves to the boundary triangle of the same
+  /// origin. A bonded node with copies shares its bond with them: each gets
+  /// the bond (same point, state and history) with the part of its area
+  /// that the faces it keeps on the interface side carry, so that the total
+  /// is unchanged.
+  void remap(const mesh::BoundaryFaces& boundary, std::span<const double> x0,
+             std::int32_t num_old_nodes, std::span<const mesh::NodeRecipe> new_nodes);
 
   /// The mesh nodes were renumbered (new_node[old]).
   void renumber_nodes(std::span<const std::int32_t> new_node);

@@ -269,8 +269,31 @@ double solid_forces_failure(std::int32_t e0, std::int32_t e1, const std::int32_t
       {
         const std::int64_t p = ctx.gp0 + static_cast<std::int64_t>(e) * NGP + q;
         auto& st = *ctx.st;
-        bool check = st.kappa_u[p] != 0;
-        if (!check)
+        bool check = st.kappa_u[p] != 0 && st.failed[p] != 2;
+        if (st.failed[p] == 2)
+        {
+          // Cracked: elastic about the frozen plastic strain (material axes).
+          double em[6] = {}, sm[6] = {};
+          for (int i = 0; i < 6; ++i)
+            for (int j = 0; j < 6; ++j)
+              em[i] += d.T[6 * i + j] * E[j];
+          for (int i = 0; i < 6; ++i)
+            em[i] -= st.eps_p[6 * p + i];
+          for (int i = 0; i < 6; ++i)
+            for (int j = 0; j < 6; ++j)
+              sm[i] += d.Cm[6 * i + j] * em[j];
+          double ee = 0;
+          for (int i = 0; i < 6; ++i)
+          {
+            double sg = 0;
+            for (int j = 0; j < 6; ++j)
+              sg += d.T[6 * j + i] * sm[j];
+            S[i] = sg;
+            ee += sm[i] * em[i];
+          }
+          we = 0.5 * w * ee;
+        }
+        else if (!check)
         {
           double ps[6] = {};
           for (int i = 0; i < 6; ++i)
@@ -960,19 +983,45 @@ void Solid3D::cell_failure(std::span<double> softening, std::span<double> failed
     {
       const std::int32_t c = grp.cell[e];
       int nf = 0;
+      bool cracked = false;
       double sum = 0;
       for (int q = 0; q < grp.ngp; ++q)
       {
         const auto p = static_cast<std::size_t>(grp.gp_offset) + e * grp.ngp + q;
-        nf += state_.failed[p];
+        nf += state_.failed[p] ? 1 : 0;
+        cracked = cracked || state_.failed[p] == 2;
         sum += state_.failed[p]        ? 1.0
                : state_.kappa_u[p] > 0 ? state_.kappa[p] / state_.kappa_u[p]
                                        : 0.0;
         mode[c] = std::max(mode[c], static_cast<double>(state_.mode[p]));
       }
       softening[c] = sum / grp.ngp;
-      failed[c] = nf == grp.ngp ? 1.0 : 0.0;
+      failed[c] = cracked ? 2.0 : nf == grp.ngp ? 1.0 : 0.0;
     }
+}
+
+void Solid3D::set_cracked(std::int32_t c)
+{
+  if (!has_failure_)
+    return;
+  for (const auto& grp : groups_)
+    for (std::size_t e = 0; e < grp.cell.size(); ++e)
+      if (grp.cell[e] == c)
+        for (int q = 0; q < grp.ngp; ++q)
+        {
+          const auto p = static_cast<std::size_t>(grp.gp_offset) + e * grp.ngp + q;
+          if (state_.failed[p] == 1)
+            state_.failed[p] = 2;
+        }
+}
+
+void Solid3D::inherit_failure_state(const FailureState& old)
+{
+  if (!has_failure_)
+    return;
+  if (old.kappa.size() != state_.kappa.size())
+    throw std::logic_error("Solid3D::inherit_failure_state: the rebuild changed the cells");
+  state_ = old;
 }
 
 void Solid3D::add_internal_forces(std::span<const double> u, std::span<double> f, bool energy,

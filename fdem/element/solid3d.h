@@ -104,9 +104,19 @@ public:
   };
   const FailureState& failure_state() const { return state_; }
   /// Per cell: 0 intact, else the fraction of its points that yielded
-  /// (softening) ... 1 when every point has failed; and the failed cells.
+  /// (softening) ... 1 when every point has failed; failed: 1 when every
+  /// point has failed (no stress), 2 when the cell is cracked (set_cracked);
+  /// and the mode of its first yield.
   void cell_failure(std::span<double> softening, std::span<double> failed,
                     std::span<double> mode) const;
+  /// The crack through failed cell c is open (its faces separated): its
+  /// points become elastic again about the plastic strain they have now
+  /// (eps_p frozen: the cell is stress-free at this instant), failed = 2.
+  void set_cracked(std::int32_t c);
+  /// Carry the failure state over a rebuild that kept every cell (node
+  /// separation: the same cells, types and order); old from failure_state()
+  /// before the rebuild.
+  void inherit_failure_state(const FailureState& old);
   /// Band width l_c of cell c for a mode (see docs/design.md), mm.
   double band_width(std::int32_t c, material::FailureMode mode) const
   {

@@ -149,16 +149,6 @@ Boundary extract_boundary(std::span<const std::int32_t> cells, std::int32_t num_
   return bd;
 }
 
-namespace
-{
-/// Local faces of a cell type, counter-clockwise seen from outside (gmsh
-/// node orders, mesh.h); -1 ends a triangle.
-struct FaceTable
-{
-  int count = 0;
-  int nodes[6][4] = {};
-};
-
 const FaceTable& faces_of(CellType t)
 {
   static const FaceTable tet{4, {{0, 2, 1, -1}, {0, 1, 3, -1}, {1, 2, 3, -1}, {0, 3, 2, -1}}};
@@ -168,7 +158,6 @@ const FaceTable& faces_of(CellType t)
       6, {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}}};
   return t == CellType::tetrahedron4 ? tet : t == CellType::wedge6 ? wedge : hex;
 }
-} // namespace
 
 BoundaryFaces extract_boundary_faces(std::span<const std::int32_t> cells,
                                      std::span<const std::int32_t> offsets,

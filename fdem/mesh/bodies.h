@@ -35,6 +35,16 @@ struct Boundary
 
 Boundary extract_boundary(std::span<const std::int32_t> cells, std::int32_t num_nodes);
 
+/// Local faces of a 3D cell type, counter-clockwise seen from outside
+/// (gmsh node orders, mesh.h); -1 ends a triangle. Wedge: 0 bottom, 1 top,
+/// 2 + k the quadrilateral over the bottom edge from node k to k + 1 mod 3.
+struct FaceTable
+{
+  int count = 0;
+  int nodes[6][4] = {};
+};
+const FaceTable& faces_of(CellType t);
+
 /// Boundary faces of a 3D mesh: faces used by exactly one cell, their nodes
 /// ordered counter-clockwise seen from outside (the right-hand normal points
 /// out of the cell). Triangles have face[4 f + 3] = -1.

@@ -299,11 +299,13 @@ Model read_model(const std::filesystem::path& path)
           f->fail("band_width", "must be 'across_crack' (the element's width across the crack) "
                                 "or 'cbrt_volume' (the cube root of the element's volume)");
         sf.projected_band = bw == "across_crack";
-        // 3D: crack formation comes later; the band stays smeared.
+        // 3D: node separation along the wedges' vertical faces, or none (the
+        // default: the failed band stays smeared).
         const std::string crack = f->string("crack", gd == 3 ? "none" : "split");
-        if (gd == 3 && crack != "none")
-          f->fail("crack", "crack formation is not yet available for 3D meshes; use \"none\" (the "
-                           "default in 3D: the failed band stays smeared)");
+        if (gd == 3 && crack == "split")
+          f->fail("crack", "'split' is available for 2D meshes only; use 'separate' (node "
+                           "separation along the wedges' vertical faces) or 'none' (the default "
+                           "in 3D: the failed band stays smeared)");
         if (crack == "split")
           sf.crack = mesh::CrackMethod::split;
         else if (crack == "separate")

@@ -3,6 +3,7 @@
 #include "core/error.h"
 #include "mesh/bodies.h"
 #include "mesh/crack_former.h"
+#include "mesh/crack_former_3d.h"
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -49,12 +50,12 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
       node_body_[n] = body_[c];
   if (dim_ == 3)
   {
-    // Not yet in 3D: contact, bonds, failure (issue 5 brings them).
-    // Not yet in 3D: crack formation (the failure model stays smeared).
+    // 3D cracks are formed by node separation only (mesh::separate_faces_3d).
     for (const auto& sec : model.sections)
-      if (sec.failure.enabled && sec.failure.crack != mesh::CrackMethod::none)
-        throw InputError(fmt::format("{}: part '{}': crack formation is not yet available for 3D "
-                                     "meshes ({}); set failure.crack = \"none\"",
+      if (sec.failure.enabled && sec.failure.crack == mesh::CrackMethod::split)
+        throw InputError(fmt::format("{}: part '{}': crack = \"split\" is available for 2D meshes "
+                                     "only ({}); use \"separate\" (node separation along the "
+                                     "wedges' vertical faces) or \"none\"",
                                      model.file, sec.name, model.mesh.source));
   }
   const std::size_t nd = x_.size();
@@ -78,11 +79,7 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   dt_user_ = model.time.dt;
   rebuild_mesh_data();
   cells_at_renumber_ = static_cast<std::int32_t>(section_.size());
-  if (dim_ == 2)
-    fragments_ =
-        mesh::connected_components(cells_, static_cast<std::int32_t>(x_.size() / 2), fragment_);
-  else
-    fragment_.assign(section_.size(), 0);
+  count_fragments();
   // Bonds are found once, on the undeformed mesh; topology changes keep them.
   if (!model.interfaces.empty())
   {
@@ -463,8 +460,138 @@ double ExplicitSolver::nodal_kinetic_energy() const
   return k;
 }
 
+void ExplicitSolver::count_fragments()
+{
+  const auto nn = static_cast<std::int32_t>(x_.size() / dim_);
+  fragments_ = dim_ == 2 ? mesh::connected_components(cells_, nn, fragment_)
+                         : mesh::connected_components(cells_, cell_offsets_, nn, fragment_);
+}
+
+void ExplicitSolver::form_cracks_3d()
+{
+  if (!solids_.has_failure())
+    return;
+  {
+    const auto& f = solids_.failure_state().failed;
+    if (std::find(f.begin(), f.end(), std::uint8_t{1}) == f.end())
+      return;
+  }
+  const auto nc = static_cast<std::size_t>(section_.size());
+  std::vector<double> soft(nc), failed(nc), mode(nc);
+  solids_.cell_failure(soft, failed, mode);
+  const auto& st = solids_.failure_state();
+  std::vector<mesh::CrackRequest> requests;
+  for (const auto& grp : solids_.groups())
+    for (std::size_t e = 0; e < grp.cell.size(); ++e)
+    {
+      const std::int32_t c = grp.cell[e];
+      if (failed[c] != 1 || crack_group_[c] >= 0)
+        continue;
+      const auto& f = model_.sections[section_[c]].failure;
+      if (!f.enabled || f.crack == mesh::CrackMethod::none)
+        continue;
+      // As in 2D: matrix cracks along the fibres; fibre cracks normal to the
+      // largest in-plane principal plastic strain (material axes, averaged
+      // over the cell's points).
+      double th = f.angle_deg * std::numbers::pi / 180;
+      if (mode[c] == static_cast<double>(material::FailureMode::fibre))
+      {
+        double ep[3] = {0, 0, 0};
+        for (int q = 0; q < grp.ngp; ++q)
+        {
+          const double* p =
+              &st.eps_p[6 * (static_cast<std::size_t>(grp.gp_offset) + e * grp.ngp + q)];
+          ep[0] += p[0], ep[1] += p[1], ep[2] += p[3];
+        }
+        th += 0.5 * std::atan2(ep[2], ep[0] - ep[1]) + 0.5 * std::numbers::pi;
+      }
+      requests.push_back({c, std::cos(th), std::sin(th)});
+    }
+  if (requests.empty())
+    return;
+  apply_cracks_3d(requests);
+}
+
+void ExplicitSolver::apply_cracks_3d(const std::vector<mesh::CrackRequest>& requests)
+{
+  const auto nc = static_cast<std::int32_t>(section_.size());
+  const double ke_before = nodal_kinetic_energy();
+  const auto old_state = solids_.failure_state();
+  auto change =
+      mesh::separate_faces_3d(x_, cells_, cell_offsets_, cell_types_, crack_edges_, requests);
+  // Every request gets a crack group, formed or refused (it is not asked
+  // again; a refused cell stays failed, without stress).
+  for (const auto& r : requests)
+    if (crack_group_[r.cell] < 0)
+      crack_group_[r.cell] = next_crack_group_++;
+  crack_stats_.batches += 1;
+  crack_stats_.cracks += static_cast<long>(change.cracked.size());
+  crack_stats_.along_edges += change.along_edges;
+  crack_stats_.refused += change.refused;
+  crack_stats_.separated_nodes += change.separated_nodes;
+  apply_topology_change(change);
+  solids_.inherit_failure_state(old_state);
+  // A failed cell with an open crack face (both sides separated) is
+  // cracked: elastic again about its plastic strain (the crack carries the
+  // opening); so is a failed cell of the wake that touches an open crack
+  // face. At a tip the crack face is still shared and the cell stays failed.
+  const auto open = mesh::open_crack_faces(cells_, cell_offsets_, cell_types_, crack_edges_);
+  const auto nn = static_cast<std::size_t>(x_.size() / 3);
+  std::vector<std::uint8_t> open_node(nn, 0);
+  for (std::int32_t c = 0; c < nc; ++c)
+    if (open[c])
+    {
+      const auto& ft = mesh::faces_of(cell_types_[c]);
+      for (int f = 0; f < ft.count; ++f)
+        if (open[c] >> f & 1u)
+          for (int j = 0; j < 4; ++j)
+            if (ft.nodes[f][j] >= 0)
+              open_node[cells_[cell_offsets_[c] + ft.nodes[f][j]]] = 1;
+    }
+  std::vector<double> soft(static_cast<std::size_t>(nc)), failed(soft.size()), mode(soft.size());
+  solids_.cell_failure(soft, failed, mode);
+  for (std::int32_t c = 0; c < nc; ++c)
+  {
+    if (failed[c] != 1)
+      continue;
+    bool relieved = open[c] != 0;
+    for (std::int32_t i = cell_offsets_[c]; i < cell_offsets_[c + 1] && !relieved; ++i)
+      relieved = open_node[cells_[i]] != 0;
+    if (!relieved)
+      continue;
+    if (crack_group_[c] < 0)
+    {
+      crack_group_[c] = next_crack_group_++;
+      ++crack_stats_.wake;
+    }
+    solids_.set_cracked(c);
+    ++crack_stats_.opened;
+  }
+  const double ke_after = nodal_kinetic_energy();
+  energy_.topology += ke_before - ke_after;
+  energy_.dissipated += ke_before - ke_after;
+  std::int32_t bad = -1;
+  const double J = solids_.min_jacobian(u_, &bad);
+  if (!(J > 0) && topology_failure_.empty())
+  {
+    double xc[3] = {0, 0, 0};
+    const std::int32_t k = cell_offsets_[bad + 1] - cell_offsets_[bad];
+    for (std::int32_t i = cell_offsets_[bad]; i < cell_offsets_[bad + 1]; ++i)
+      for (int d = 0; d < 3; ++d)
+        xc[d] += x_[3 * static_cast<std::size_t>(cells_[i]) + d] / k;
+    topology_failure_ = fmt::format("element {} (centroid ({:.6g}, {:.6g}, {:.6g})) is inverted "
+                                    "(det F = {:.3g}) after cracks were formed at t = {:.6g} s",
+                                    bad, xc[0], xc[1], xc[2], J, t_);
+  }
+}
+
 void ExplicitSolver::form_cracks()
 {
+  if (dim_ == 3)
+  {
+    form_cracks_3d();
+    return;
+  }
   const auto& st = elements_.failure_state();
   if (st.failed.empty())
     return;
@@ -524,11 +651,16 @@ void ExplicitSolver::form_cracks()
 void ExplicitSolver::form_cracks(std::span<const mesh::CrackRequest> requests,
                                  mesh::CrackMethod method)
 {
-  if (dim_ != 2)
-    throw std::logic_error("form_cracks: 2D meshes only (3D cracks: issue 5)");
   if (method == mesh::CrackMethod::none || requests.empty())
     return;
   const std::vector<mesh::CrackRequest> list(requests.begin(), requests.end());
+  if (dim_ == 3)
+  {
+    if (method != mesh::CrackMethod::separate)
+      throw std::logic_error("form_cracks: 3D meshes crack by node separation only");
+    apply_cracks_3d(list);
+    return;
+  }
   if (method == mesh::CrackMethod::split)
     apply_cracks(list, {});
   else
@@ -683,7 +815,7 @@ void ExplicitSolver::apply_topology_change(const mesh::TopologyChange& change)
   // Arrays grow by exactly what the change adds (no doubling of capacity:
   // a change costs O(N) anyway).
   for (auto* v : {&x_, &u_, &v_, &a_, &f_})
-    v->reserve(2 * (static_cast<std::size_t>(old_nodes) + change.new_nodes.size()));
+    v->reserve(dim_ * (static_cast<std::size_t>(old_nodes) + change.new_nodes.size()));
   x_.shrink_to_fit();
   cells_.shrink_to_fit();
   crack_edges_.shrink_to_fit();
@@ -698,10 +830,10 @@ void ExplicitSolver::apply_topology_change(const mesh::TopologyChange& change)
     const auto& r = change.new_nodes[k];
     const auto n = static_cast<std::int32_t>(old_nodes + k);
     const double t = r.t;
-    for (int d = 0; d < 2; ++d)
+    for (int d = 0; d < dim_; ++d)
     {
-      const std::size_t ia = 2 * static_cast<std::size_t>(r.a) + d,
-                        ib = 2 * static_cast<std::size_t>(r.b) + d;
+      const std::size_t ia = dim_ * static_cast<std::size_t>(r.a) + d,
+                        ib = dim_ * static_cast<std::size_t>(r.b) + d;
       u_.push_back((1 - t) * u_[ia] + t * u_[ib]);
       v_.push_back((1 - t) * v_[ia] + t * v_[ib]);
       a_.push_back((1 - t) * a_[ia] + t * a_[ib]);
@@ -717,7 +849,7 @@ void ExplicitSolver::apply_topology_change(const mesh::TopologyChange& change)
       if (A.kind != B.kind || A.function != B.function)
         continue;
       model::DofConstraint c = A;
-      c.dof = 2 * n + d;
+      c.dof = dim_ * n + d;
       c.value = (1 - t) * A.value + t * B.value;
       if (A.reaction_group != B.reaction_group)
         c.reaction_group = -1;
@@ -734,6 +866,15 @@ void ExplicitSolver::apply_topology_change(const mesh::TopologyChange& change)
   section_ = std::move(sec);
   body_ = std::move(body);
   rebuild_mesh_data();
+  if (!bonds3_.empty())
+  {
+    const auto faces = mesh::extract_boundary_faces(cells_, cell_offsets_, cell_types_,
+                                                    static_cast<std::int32_t>(x_.size() / 3));
+    bonds3_.remap(faces, x_, old_nodes, change.new_nodes);
+    contact3_.set_excluded_nodes(bonds3_.bonded_nodes());
+    bond_omega2_ = bonds3_.max_omega_squared(node_masses());
+    update_stable_step();
+  }
   if (!bonds_.empty())
   {
     const auto boundary = mesh::extract_boundary(cells_, static_cast<std::int32_t>(x_.size() / 2));
@@ -744,14 +885,10 @@ void ExplicitSolver::apply_topology_change(const mesh::TopologyChange& change)
   }
   // Prescribed velocities of the new constrained dofs hold at once.
   for (std::size_t i = 0; i < constraints_.size(); ++i)
-    if (constraints_[i].dof >= 2 * old_nodes &&
+    if (constraints_[i].dof >= dim_ * old_nodes &&
         constraints_[i].kind == model::ConstraintKind::fixed)
       v_[constraints_[i].dof] = 0;
-  if (dim_ == 2)
-    fragments_ =
-        mesh::connected_components(cells_, static_cast<std::int32_t>(x_.size() / 2), fragment_);
-  else
-    fragment_.assign(section_.size(), 0);
+  count_fragments();
   choose_dt();
 }
 
@@ -811,11 +948,7 @@ void ExplicitSolver::renumber_for_locality()
     contact_.set_excluded_nodes(bonds_.bonded_nodes());
     update_stable_step();
   }
-  if (dim_ == 2)
-    fragments_ =
-        mesh::connected_components(cells_, static_cast<std::int32_t>(x_.size() / 2), fragment_);
-  else
-    fragment_.assign(section_.size(), 0);
+  count_fragments();
   deferred_version_ = -1;
   cells_at_renumber_ = static_cast<std::int32_t>(nc);
   choose_dt();

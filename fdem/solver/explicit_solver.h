@@ -146,7 +146,8 @@ public:
   std::span<const mesh::CellType> cell_types() const { return cell_types_; }
   std::span<const std::int32_t> cell_section() const { return section_; }
   std::span<const std::int32_t> cell_body() const { return body_; }
-  /// Per cell: bit k set when its edge from local node k to k+1 is a crack face.
+  /// Per cell: bit k set when its edge from local node k to k+1 is a crack
+  /// face (2D); in 3D bit f for local face f of mesh::faces_of (type).
   std::span<const std::uint8_t> crack_edges() const { return crack_edges_; }
   /// The constraints in force: the model's, then those the topology changes
   /// gave to new nodes (copies of constrained nodes). reactions() follows
@@ -181,6 +182,9 @@ private:
   void rebuild_mesh_data();
   /// Form the cracks of the elements that failed in the last step.
   void form_cracks();
+  void form_cracks_3d();
+  void apply_cracks_3d(const std::vector<mesh::CrackRequest>& requests);
+  void count_fragments();
   void apply_cracks(const std::vector<mesh::CrackRequest>& split,
                     const std::vector<mesh::CrackRequest>& separate);
   /// Carry the state over a change made by mesh::form_cracks (x_, cells_

@@ -21,7 +21,8 @@ namespace
 struct Result
 {
   double plastic = 0, energy_error = 0;
-  long failed = 0, steps = 0;
+  long failed = 0, steps = 0, cracks = 0, opened = 0;
+  std::int32_t fragments = 1;
   std::vector<double> u, load;
 };
 
@@ -29,7 +30,7 @@ struct Result
 /// in one layer), fibres along y (90 deg), pulled along x at its right end;
 /// the column of cells just left of x = 4 is 2% weaker, so the band forms
 /// there: a through-thickness matrix crack of area 1 x 1 mm.
-Result pull(double h)
+Result pull(double h, mesh::CrackMethod crack = mesh::CrackMethod::none)
 {
   const double L = 8, W = 1, T = 1, Gf = 3.0, v = 500;
   const int nx = static_cast<int>(std::lround(L / h)), ny = static_cast<int>(std::lround(W / h));
@@ -49,7 +50,7 @@ Result pull(double h)
     f.Cm = material::stiffness_3d(mat);
     f.E1 = mat.E1, f.E2 = mat.E2, f.G12 = mat.G12;
     f.Gf_fibre = 40, f.Gf_matrix = Gf;
-    f.crack = mesh::CrackMethod::none;
+    f.crack = crack;
     return f;
   };
   m.sections[0].failure = failure(1.0);
@@ -111,6 +112,9 @@ Result pull(double h)
   s.solids().cell_failure(soft, failed, mode);
   for (double f : failed)
     r.failed += f > 0 ? 1 : 0;
+  r.fragments = s.fragments();
+  r.cracks = s.crack_stats().cracks;
+  r.opened = s.crack_stats().opened;
   EXPECT_TRUE(s.material_failure().empty()) << s.material_failure();
   return r;
 }
@@ -172,4 +176,29 @@ TEST(CrackBand3D, DissipationAndResponseAreMeshObjective)
       for (int k = 0; k < 3; ++k)
         EXPECT_LT(std::abs(load_at(rs[k], u)), 0.1 * peak) << "u = " << u << ", mesh " << k;
   }
+}
+
+// With crack = "separate" the failed column becomes a through-thickness
+// crack by node separation: the bar falls in two fragments, the crack
+// faces open, and the dissipation and the energy audit are those of the
+// smeared band (same tolerances).
+TEST(CrackBand3D, NodeSeparationSplitsTheBarWithTheSameDissipation)
+{
+  const double Gf = 3.0, area = 1.0 * 1.0;
+  const auto smeared = pull(0.25);
+  const auto r = pull(0.25, mesh::CrackMethod::separate);
+  std::printf("separate: %ld cracks, %ld cells opened, %d fragments, plastic %.5f Gf A "
+              "(smeared %.5f), energy error %.2e\n",
+              r.cracks, r.opened, r.fragments, r.plastic / (Gf * area),
+              smeared.plastic / (Gf * area), r.energy_error);
+  EXPECT_EQ(r.fragments, 2);
+  EXPECT_GT(r.cracks, 0);
+  EXPECT_EQ(r.opened, r.failed);
+  EXPECT_NEAR(r.plastic / (Gf * area), 1.0, 0.05);
+  EXPECT_LT(r.energy_error, 1e-2);
+  double peak = 0;
+  for (double p : r.load)
+    peak = std::max(peak, p);
+  for (double u = 0.03; u <= 0.0805; u += 0.01)
+    EXPECT_NEAR(load_at(r, u), load_at(smeared, u), 0.05 * peak) << "u = " << u;
 }
