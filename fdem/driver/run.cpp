@@ -219,6 +219,12 @@ RunSummary run(const model::Model& model, const RunOptions& options)
       xdmf.cell_scalar("softening", cell_a);
       xdmf.cell_scalar("failed", cell_b);
       xdmf.cell_scalar("failure_mode", cell_c);
+      if (solver.forms_cracks())
+      {
+        const auto frag = solver.fragment_of_cell();
+        cell_a.assign(frag.begin(), frag.end());
+        xdmf.cell_scalar("fragment", cell_a);
+      }
     }
     if (solver.elements().has_failure())
     {
@@ -493,6 +499,10 @@ RunSummary run(const model::Model& model, const RunOptions& options)
                      {"separated_nodes", c.separated_nodes},
                      {"min_jacobian", solver.element_set().min_jacobian(solver.displacement())}};
   }
+  if (solver.dim() == 3 && solver.solids().has_failure())
+    // Elastic energy released by points that failed within one step beyond
+    // the fracture energy they had left (booked as dissipated).
+    j["abrupt_release"] = solver.solids().abrupt_release();
   io::write_file_atomic(options.out_dir / "run.json", j.dump(2) + "\n");
   return sum;
 }

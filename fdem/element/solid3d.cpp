@@ -225,6 +225,7 @@ struct FailureContext
   const std::int32_t* cell = nullptr; ///< global cell of each element of the group
   std::int64_t gp0 = 0;               ///< the group's first point
   double dissipation = 0;
+  double released = 0; ///< elastic energy beyond the fracture energy released by abrupt failure
   std::int32_t bad = -1;
   double bad_stress[6] = {};
 };
@@ -343,11 +344,36 @@ double solid_forces_failure(std::int32_t e0, std::int32_t e1, const std::int32_t
           }
           else
           {
+            double diss = r.dissipation;
+            if (r.failed && st.failed[p] == 0)
+            {
+              // Failure within this step: the point's elastic energy goes at
+              // once (its stress drops to zero between two steps, faster than
+              // the softening law can follow). It is dissipated with the
+              // rest of the fracture energy: at least the trial elastic
+              // energy, so that the energy audit holds (as the eroded energy
+              // of element-deletion codes); the excess is counted apart.
+              double et[6], psi = 0;
+              for (int i = 0; i < 6; ++i)
+                et[i] = em[i] - st.eps_p[6 * p + i];
+              for (int i = 0; i < 6; ++i)
+              {
+                double si = 0;
+                for (int j = 0; j < 6; ++j)
+                  si += d.Cm[6 * i + j] * et[j];
+                psi += 0.5 * si * et[i];
+              }
+              if (psi > diss)
+              {
+                ctx.released += w * (psi - diss);
+                diss = psi;
+              }
+            }
             std::copy_n(ps.eps_p, 6, &st.eps_p[6 * p]);
             st.kappa[p] = ps.kappa;
             if (r.failed)
               st.failed[p] = 1;
-            ctx.dissipation += w * r.dissipation;
+            ctx.dissipation += w * diss;
             for (int i = 0; i < 6; ++i)
             {
               double sg = 0;
@@ -656,8 +682,13 @@ void Solid3D::build(std::span<const double> x, std::span<const std::int32_t> cel
   // integration point).
   const bool any_failure = std::any_of(sections_.begin(), sections_.end(),
                                        [](const Section& sec) { return sec.failure.enabled; });
-  // Group the cells by type.
-  groups_.clear();
+  // Group the cells by type. The old groups are kept to carry the
+  // elements' stable steps over a rebuild that left their geometry as it
+  // was (node separation: the same cells, their nodes renamed).
+  std::vector<Group> old_groups;
+  old_groups.swap(groups_);
+  std::vector<double> old_dt;
+  old_dt.swap(element_dt_);
   volume_.assign(num_cells_, 0.0);
   for (const CellType t : {CellType::tetrahedron4, CellType::wedge6, CellType::hexahedron8})
   {
@@ -835,6 +866,23 @@ void Solid3D::build(std::span<const double> x, std::span<const std::int32_t> cel
     throw InputError(fmt::format("{}: {} cells are not 3D cells (tetrahedra, wedges, hexahedra)",
                                  source, num_cells_ - counted));
   build_failure(x, source);
+  // An element's stable step depends on its geometry, section and group
+  // kind only: carry it over where all three are unchanged (NaN: compute).
+  element_dt_.assign(static_cast<std::size_t>(num_cells_),
+                     std::numeric_limits<double>::quiet_NaN());
+  if (old_dt.size() == element_dt_.size() && old_groups.size() == groups_.size())
+    for (std::size_t g = 0; g < groups_.size(); ++g)
+    {
+      const Group &a = old_groups[g], &b = groups_[g];
+      if (a.type != b.type || a.affine != b.affine || a.cell != b.cell || a.section != b.section ||
+          a.geom.size() != b.geom.size())
+        continue;
+      const std::size_t per = b.geom.size() / std::max<std::size_t>(1, b.cell.size());
+      for (std::size_t e = 0; e < b.cell.size(); ++e)
+        if (std::equal(b.geom.begin() + e * per, b.geom.begin() + (e + 1) * per,
+                       a.geom.begin() + e * per))
+          element_dt_[b.cell[e]] = old_dt[b.cell[e]];
+    }
 }
 
 void Solid3D::build_failure(std::span<const double> x, const std::string& source)
@@ -1062,6 +1110,11 @@ void Solid3D::add_internal_forces(std::span<const double> u, std::span<double> f
                              ctab_.data(), u.data(), f.data(), ctx);
                  });
       diss_local += ctx.dissipation;
+      if (ctx.released > 0)
+      {
+#pragma omp atomic
+        released_ += ctx.released;
+      }
       if (ctx.bad >= 0 && bad < 0)
       {
         bad = ctx.bad;
@@ -1198,22 +1251,26 @@ StableStep Solid3D::stable_time_step(std::span<const double> x) const
     for (std::size_t e = 0; e < grp.cell.size(); ++e)
     {
       const std::int32_t c = grp.cell[e];
-      element_stiffness(c, k, nodes);
-      const double rho = sections_[grp.section[e]].rho;
-      double m[8] = {};
-      for (int q = 0; q < ngp; ++q)
-        for (int a = 0; a < npc; ++a)
-        {
-          double g[25];
-          point_gradients(grp, e, q, g);
-          m[a] += rho * g[3 * npc] * ref.N[q][a];
-        }
-      for (int i = 0; i < nd; ++i)
-        for (int j = 0; j < nd; ++j)
-          A(i, j) = k[static_cast<std::size_t>(i) * nd + j] / std::sqrt(m[i / 3] * m[j / 3]);
-      eig.compute(A, Eigen::EigenvaluesOnly);
-      const double lmax = eig.eigenvalues().maxCoeff();
-      const double dt = 2.0 / std::sqrt(lmax);
+      double dt = element_dt_[c];
+      if (std::isnan(dt))
+      {
+        element_stiffness(c, k, nodes);
+        const double rho = sections_[grp.section[e]].rho;
+        double m[8] = {};
+        for (int q = 0; q < ngp; ++q)
+          for (int a = 0; a < npc; ++a)
+          {
+            double g[25];
+            point_gradients(grp, e, q, g);
+            m[a] += rho * g[3 * npc] * ref.N[q][a];
+          }
+        for (int i = 0; i < nd; ++i)
+          for (int j = 0; j < nd; ++j)
+            A(i, j) = k[static_cast<std::size_t>(i) * nd + j] / std::sqrt(m[i / 3] * m[j / 3]);
+        eig.compute(A, Eigen::EigenvaluesOnly);
+        const double lmax = eig.eigenvalues().maxCoeff();
+        dt = element_dt_[c] = 2.0 / std::sqrt(lmax);
+      }
       if (dt < best.dt)
       {
         best.dt = dt;

@@ -124,6 +124,10 @@ public:
   }
   /// Empty, or the first return mapping that did not converge.
   const std::string& failure_message() const { return bad_return_; }
+  /// Energy released by points that failed within one step beyond the
+  /// fracture energy they had left (their elastic energy goes at once; it
+  /// is booked as dissipated, part of the plastic column), N mm.
+  double abrupt_release() const { return released_; }
 
   /// One cell type's elements: their cells, connectivity, geometry.
   struct Group
@@ -166,6 +170,10 @@ private:
   mutable FailureState state_;
   std::vector<double> lc_; ///< per cell, fibre and matrix
   mutable std::string bad_return_;
+  mutable double released_ = 0;
+  /// Per cell: its element stable step, NaN until computed (kept over
+  /// rebuilds that leave the element's geometry unchanged).
+  mutable std::vector<double> element_dt_;
   std::int32_t num_cells_ = 0, num_nodes_ = 0;
   bool finite_ = true;
   std::vector<Section> sections_;

@@ -311,3 +311,26 @@ fdem_cli_test(solid3d_symmetry_not_planar 2
 fdem_cli_test(solid3d_probe_2d_at 2
               "solid3d_probe_2d_at[.]toml:18:[0-9]+: probes.0.[.]at = [[]20, 5[]]: must have 3 entries, has 2"
               ARGS check ${D}/solid3d_probe_2d_at.toml)
+
+# --- The plate case of paper section 8.2 (examples/plate_impact): the
+# bundled model runs, its outputs are valid, and workflows/plate_maps.py
+# draws the per-ply and per-interface maps and passes its checks (energy
+# error below 2%, symmetry on x = 0 and y = 0, the delaminations next to the
+# ply cracks, the orientation of any line crack within 10 degrees of the
+# fibres). docs/plate-case.md has the results.
+fdem_cli_test(plate_case 0 "done: [0-9]+ steps in .*final energy error"
+              CLEAN ${FDEM_CLI_OUT}/plate FIXTURE cli_plate
+              ARGS run ${PROJECT_SOURCE_DIR}/examples/plate_impact/plate.toml
+                   --out ${FDEM_CLI_OUT}/plate --threads 2)
+set_tests_properties(cli.plate_case PROPERTIES TIMEOUT 300)
+fdem_cli_output_test(plate_case_outputs cli_plate ${FDEM_CLI_OUT}/plate completed
+                     PROBES centre_top,centre_bottom DIM 3)
+execute_process(COMMAND ${FDEM_TEST_PYTHON} -c "import h5py, numpy, matplotlib"
+                RESULT_VARIABLE _fdem_mpl_ok OUTPUT_QUIET ERROR_QUIET)
+if(_fdem_mpl_ok EQUAL 0)
+  add_test(NAME cli.plate_case_maps
+           COMMAND ${FDEM_TEST_PYTHON} ${PROJECT_SOURCE_DIR}/workflows/plate_maps.py
+                   ${FDEM_CLI_OUT}/plate --check)
+  set_tests_properties(cli.plate_case_maps PROPERTIES LABELS cli TIMEOUT 120
+                       FIXTURES_REQUIRED cli_plate)
+endif()
