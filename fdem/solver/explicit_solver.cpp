@@ -21,8 +21,14 @@ namespace fdem::solver
 double Energies::error() const
 {
   const double balance = kinetic + strain + contact + dissipated - external_work - initial;
-  const double scale = std::max({external_work + initial, peak, 1e-300});
-  return std::abs(balance) / scale;
+  // Relative to the energy put in or the largest mechanical energy; before
+  // there is either (a model at rest, all terms round-off), relative to the
+  // size of the terms, so that round-off is not divided by a tiny floor.
+  double scale = std::max(external_work + initial, peak);
+  if (!(scale > 0))
+    scale = std::abs(kinetic) + std::abs(strain) + std::abs(contact) + std::abs(dissipated) +
+            std::abs(external_work) + std::abs(initial);
+  return scale > 0 ? std::abs(balance) / scale : 0.0;
 }
 
 ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)

@@ -34,7 +34,9 @@ struct Energies
   double initial = 0;       ///< E0 = kinetic + strain at t = 0
   double peak = 0;          ///< largest kinetic + strain so far
 
-  /// |K + S + C + D - W - E0| / max(W + E0, peak K + S, tiny)
+  /// |K + S + C + D - W - E0| / max(W + E0, peak K + S); while that is 0
+  /// (a model at rest), over the sum of the terms' magnitudes (0 when every
+  /// term is 0)
   double error() const;
 };
 
