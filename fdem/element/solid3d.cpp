@@ -477,11 +477,23 @@ double affine_wedge_forces(std::int32_t e0, std::int32_t e1, const std::int32_t*
       const double m1 = m[1][i] - m[0][i], m2 = m[2][i] - m[0][i];
       const double d1 = d[1][i] - d[0][i], d2 = d[2][i] - d[0][i];
       const double dl = (d[0][i] + d[1][i] + d[2][i]) * (1.0 / 3.0);
-      for (int j = 0; j < 3; ++j)
+      if constexpr (ZALIGNED)
       {
-        Hm[i][j] = m1 * G[j] + m2 * G[3 + j] + dl * G[6 + j];
-        Hd[i][j] = d1 * G[j] + d2 * G[3 + j];
+        // The known zeros written out (IEEE arithmetic does not let the
+        // compiler drop x * 0.0).
+        Hm[i][0] = m1 * G[0] + m2 * G[3];
+        Hm[i][1] = m1 * G[1] + m2 * G[4];
+        Hm[i][2] = dl * G[8];
+        Hd[i][0] = d1 * G[0] + d2 * G[3];
+        Hd[i][1] = d1 * G[1] + d2 * G[4];
+        Hd[i][2] = 0.0;
       }
+      else
+        for (int j = 0; j < 3; ++j)
+        {
+          Hm[i][j] = m1 * G[j] + m2 * G[3 + j] + dl * G[6 + j];
+          Hd[i][j] = d1 * G[j] + d2 * G[3 + j];
+        }
     }
     // A = w (S/2 - g D/2), B = w (S/2 + g D/2) and S with S = P_+ + P_-,
     // D = P_+ - P_- (P at zeta = +g and -g).
@@ -549,11 +561,23 @@ double affine_wedge_forces(std::int32_t e0, std::int32_t e1, const std::int32_t*
     // f_bot_a = A grad L_a - w S grad zeta / 6, f_top_a = B grad L_a + w S grad zeta / 6.
     for (int i = 0; i < 3; ++i)
     {
-      const double cz = w * (1.0 / 6.0) * (S2[i][0] * G[6] + S2[i][1] * G[7] + S2[i][2] * G[8]);
-      const double Ax = A[i][0] * G[0] + A[i][1] * G[1] + A[i][2] * G[2];
-      const double Ay = A[i][0] * G[3] + A[i][1] * G[4] + A[i][2] * G[5];
-      const double Bx = B[i][0] * G[0] + B[i][1] * G[1] + B[i][2] * G[2];
-      const double By = B[i][0] * G[3] + B[i][1] * G[4] + B[i][2] * G[5];
+      double cz, Ax, Ay, Bx, By;
+      if constexpr (ZALIGNED)
+      {
+        cz = w * (1.0 / 6.0) * S2[i][2] * G[8];
+        Ax = A[i][0] * G[0] + A[i][1] * G[1];
+        Ay = A[i][0] * G[3] + A[i][1] * G[4];
+        Bx = B[i][0] * G[0] + B[i][1] * G[1];
+        By = B[i][0] * G[3] + B[i][1] * G[4];
+      }
+      else
+      {
+        cz = w * (1.0 / 6.0) * (S2[i][0] * G[6] + S2[i][1] * G[7] + S2[i][2] * G[8]);
+        Ax = A[i][0] * G[0] + A[i][1] * G[1] + A[i][2] * G[2];
+        Ay = A[i][0] * G[3] + A[i][1] * G[4] + A[i][2] * G[5];
+        Bx = B[i][0] * G[0] + B[i][1] * G[1] + B[i][2] * G[2];
+        By = B[i][0] * G[3] + B[i][1] * G[4] + B[i][2] * G[5];
+      }
       f[3 * static_cast<std::size_t>(n[0]) + i] += -Ax - Ay - cz;
       f[3 * static_cast<std::size_t>(n[1]) + i] += Ax - cz;
       f[3 * static_cast<std::size_t>(n[2]) + i] += Ay - cz;
