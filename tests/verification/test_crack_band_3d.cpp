@@ -107,8 +107,8 @@ Result pull(double h, mesh::CrackMethod crack = mesh::CrackMethod::none)
   r.plastic = s.energies().plastic;
   r.energy_error = s.energies().error();
   r.steps = s.step_count();
-  std::vector<double> soft(m.mesh.num_cells()), failed(m.mesh.num_cells()),
-      mode(m.mesh.num_cells());
+  const auto ncell = s.cell_section().size(); // cracks may add cells
+  std::vector<double> soft(ncell), failed(ncell), mode(ncell);
   s.solids().cell_failure(soft, failed, mode);
   for (double f : failed)
     r.failed += f > 0 ? 1 : 0;
