@@ -159,27 +159,22 @@ const FaceTable& faces_of(CellType t)
   return t == CellType::tetrahedron4 ? tet : t == CellType::wedge6 ? wedge : hex;
 }
 
+FaceKey face_key(std::span<const std::int32_t> cells, std::int32_t off, const FaceTable& ft, int f)
+{
+  FaceKey k{{-1, -1, -1, -1}};
+  for (int j = 0; j < 4; ++j)
+    k.n[j] = ft.nodes[f][j] < 0 ? -1 : cells[off + ft.nodes[f][j]];
+  std::sort(k.n.begin(), k.n.end());
+  return k;
+}
+
 BoundaryFaces extract_boundary_faces(std::span<const std::int32_t> cells,
                                      std::span<const std::int32_t> offsets,
                                      std::span<const CellType> types, std::int32_t num_nodes)
 {
   // Faces keyed by their sorted nodes; a face seen twice is interior.
-  struct Key
-  {
-    std::array<std::int32_t, 4> n;
-    bool operator==(const Key&) const = default;
-  };
-  struct Hash
-  {
-    std::size_t operator()(const Key& k) const
-    {
-      std::uint64_t h = 1469598103934665603ULL;
-      for (auto v : k.n)
-        h = (h ^ static_cast<std::uint32_t>(v)) * 1099511628211ULL;
-      return static_cast<std::size_t>(h);
-    }
-  };
-  std::unordered_map<Key, std::pair<std::int32_t, std::int64_t>, Hash> seen; // count, cell*8+face
+  std::unordered_map<FaceKey, std::pair<std::int32_t, std::int64_t>, FaceKeyHash>
+      seen; // count, cell*8+face
   const auto nc = static_cast<std::int32_t>(types.size());
   seen.reserve(static_cast<std::size_t>(nc) * 3);
   for (std::int32_t c = 0; c < nc; ++c)
@@ -187,11 +182,8 @@ BoundaryFaces extract_boundary_faces(std::span<const std::int32_t> cells,
     const auto& ft = faces_of(types[c]);
     for (int f = 0; f < ft.count; ++f)
     {
-      Key k{{-1, -1, -1, -1}};
-      for (int j = 0; j < 4; ++j)
-        k.n[j] = ft.nodes[f][j] < 0 ? -1 : cells[offsets[c] + ft.nodes[f][j]];
-      std::sort(k.n.begin(), k.n.end());
-      auto [it, inserted] = seen.try_emplace(k, 0, std::int64_t{8} * c + f);
+      auto [it, inserted] =
+          seen.try_emplace(face_key(cells, offsets[c], ft, f), 0, std::int64_t{8} * c + f);
       ++it->second.first;
     }
   }

@@ -4,6 +4,7 @@
 
 #include "mesh/mesh.h"
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -44,6 +45,26 @@ struct FaceTable
   int nodes[6][4] = {};
 };
 const FaceTable& faces_of(CellType t);
+
+/// A face by its sorted nodes (-1 padded for a triangle), for hash maps.
+struct FaceKey
+{
+  std::array<std::int32_t, 4> n;
+  bool operator==(const FaceKey&) const = default;
+};
+struct FaceKeyHash
+{
+  std::size_t operator()(const FaceKey& k) const
+  {
+    std::uint64_t h = 1469598103934665603ULL;
+    for (auto v : k.n)
+      h = (h ^ static_cast<std::uint32_t>(v)) * 1099511628211ULL;
+    return static_cast<std::size_t>(h);
+  }
+};
+/// The key of local face f (of table ft) of the cell whose nodes start at
+/// cells[off].
+FaceKey face_key(std::span<const std::int32_t> cells, std::int32_t off, const FaceTable& ft, int f);
 
 /// Boundary faces of a 3D mesh: faces used by exactly one cell, their nodes
 /// ordered counter-clockwise seen from outside (the right-hand normal points

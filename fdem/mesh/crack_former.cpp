@@ -1,4 +1,5 @@
 #include "mesh/crack_former.h"
+#include "mesh/crack_former_3d.h"
 
 #include <algorithm>
 #include <array>
@@ -678,36 +679,11 @@ TopologyChange form_cracks(std::vector<double>& x, std::vector<std::int32_t>& ce
 std::int32_t connected_components(std::span<const std::int32_t> cells, std::int32_t num_nodes,
                                   std::vector<std::int32_t>& fragment)
 {
-  std::vector<std::int32_t> root(static_cast<std::size_t>(num_nodes));
-  std::iota(root.begin(), root.end(), 0);
-  auto find = [&](std::int32_t i)
-  {
-    while (root[i] != i)
-      i = root[i] = root[root[i]];
-    return i;
-  };
-  const std::size_t nc = cells.size() / 3;
-  for (std::size_t c = 0; c < nc; ++c)
-  {
-    const std::int32_t r0 = find(cells[3 * c]);
-    for (int k = 1; k < 3; ++k)
-    {
-      const std::int32_t r = find(cells[3 * c + k]);
-      if (r != r0)
-        root[r] = r0;
-    }
-  }
-  fragment.assign(nc, -1);
-  std::vector<std::int32_t> label(static_cast<std::size_t>(num_nodes), -1);
-  std::int32_t count = 0;
-  for (std::size_t c = 0; c < nc; ++c)
-  {
-    auto& l = label[find(cells[3 * c])];
-    if (l < 0)
-      l = count++;
-    fragment[c] = l;
-  }
-  return count;
+  // Triangles: the general (CSR) version with 3 nodes per cell.
+  std::vector<std::int32_t> offsets(cells.size() / 3 + 1);
+  for (std::size_t c = 0; c < offsets.size(); ++c)
+    offsets[c] = static_cast<std::int32_t>(3 * c);
+  return connected_components(cells, offsets, num_nodes, fragment);
 }
 
 std::vector<std::uint8_t> boundary_edge_bits(std::span<const std::int32_t> cells,

@@ -14,32 +14,6 @@ namespace fdem::mesh
 
 namespace
 {
-/// Faces keyed by their sorted nodes (-1 padded).
-struct FaceKey
-{
-  std::array<std::int32_t, 4> n;
-  bool operator==(const FaceKey&) const = default;
-};
-struct FaceHash
-{
-  std::size_t operator()(const FaceKey& k) const
-  {
-    std::uint64_t h = 1469598103934665603ULL;
-    for (auto v : k.n)
-      h = (h ^ static_cast<std::uint32_t>(v)) * 1099511628211ULL;
-    return static_cast<std::size_t>(h);
-  }
-};
-
-FaceKey key_of(std::span<const std::int32_t> cells, std::int32_t off, const FaceTable& ft, int f)
-{
-  FaceKey k{{-1, -1, -1, -1}};
-  for (int j = 0; j < 4; ++j)
-    k.n[j] = ft.nodes[f][j] < 0 ? -1 : cells[off + ft.nodes[f][j]];
-  std::sort(k.n.begin(), k.n.end());
-  return k;
-}
-
 /// Per cell face (8 c + f): the cell face on the other side (8 c' + f'), or
 /// -1 (a boundary face).
 std::vector<std::int64_t> face_neighbours(std::span<const std::int32_t> cells,
@@ -48,7 +22,7 @@ std::vector<std::int64_t> face_neighbours(std::span<const std::int32_t> cells,
 {
   const auto nc = static_cast<std::int32_t>(types.size());
   std::vector<std::int64_t> nb(8 * static_cast<std::size_t>(nc), -1);
-  std::unordered_map<FaceKey, std::int64_t, FaceHash> seen;
+  std::unordered_map<FaceKey, std::int64_t, FaceKeyHash> seen;
   seen.reserve(static_cast<std::size_t>(nc) * 3);
   for (std::int32_t c = 0; c < nc; ++c)
   {
@@ -56,7 +30,7 @@ std::vector<std::int64_t> face_neighbours(std::span<const std::int32_t> cells,
     for (int f = 0; f < ft.count; ++f)
     {
       const std::int64_t cf = std::int64_t{8} * c + f;
-      auto [it, inserted] = seen.try_emplace(key_of(cells, offsets[c], ft, f), cf);
+      auto [it, inserted] = seen.try_emplace(face_key(cells, offsets[c], ft, f), cf);
       if (!inserted)
       {
         nb[cf] = it->second;

@@ -320,21 +320,6 @@ TEST(Hoffman, FirstOrderInTheLoadIncrement)
 
 namespace
 {
-/// T300/1034-C (test::t300) and T800/P2302-19 as in fdem/data/materials.toml.
-material::ElasticMaterial t800()
-{
-  material::ElasticMaterial m;
-  m.name = "T800";
-  m.orthotropic = true;
-  m.E1 = 152400;
-  m.E2 = m.E3 = 10700;
-  m.G12 = m.G13 = 5600;
-  m.G23 = 3700;
-  m.nu12 = m.nu13 = 0.35;
-  m.nu23 = 0.45;
-  m.rho = 1.55e-9;
-  return m;
-}
 
 /// The 3D compliance from the engineering constants (independent of
 /// stiffness_3d), Voigt [11, 22, 33, 12, 23, 13], engineering shear.
@@ -637,7 +622,7 @@ TEST(Hoffman3D, UniaxialStressSoftensOnTheClosedForm)
     material::ElasticMaterial m;
     Strengths s;
   };
-  for (const auto& c : {Case{test::t300(), t300_strengths()}, Case{t800(), t800_strengths()}})
+  for (const auto& c : {Case{test::t300(), t300_strengths()}, Case{test::t800(), t800_strengths()}})
   {
     const auto h = hoffman_3d(c.s);
     const auto C = stiffness_3d(c.m);
@@ -678,7 +663,7 @@ TEST(Hoffman3D, PureShearYieldsAtTheShearStrengthsAndSoftens)
     material::ElasticMaterial m;
     Strengths s;
   };
-  for (const auto& c : {Case{test::t300(), t300_strengths()}, Case{t800(), t800_strengths()}})
+  for (const auto& c : {Case{test::t300(), t300_strengths()}, Case{test::t800(), t800_strengths()}})
   {
     const auto h = hoffman_3d(c.s);
     const auto C = stiffness_3d(c.m);
@@ -790,7 +775,7 @@ TEST(Hoffman3D, ReturnIsConsistentAndAssociative)
     material::ElasticMaterial m;
     Strengths s;
   };
-  for (const auto& c : {Case{test::t300(), t300_strengths()}, Case{t800(), t800_strengths()}})
+  for (const auto& c : {Case{test::t300(), t300_strengths()}, Case{test::t800(), t800_strengths()}})
   {
     const auto h = hoffman_3d(c.s);
     const auto C = stiffness_3d(c.m);
@@ -888,7 +873,7 @@ TEST(Hoffman3D, RandomMultiaxialReturnsConverge)
     material::ElasticMaterial m;
     Strengths s;
   };
-  for (const auto& c : {Case{test::t300(), t300_strengths()}, Case{t800(), t800_strengths()}})
+  for (const auto& c : {Case{test::t300(), t300_strengths()}, Case{test::t800(), t800_strengths()}})
     for (const double ductility : {1.0, 100.0})
     {
       const auto h = hoffman_3d(c.s);
@@ -970,7 +955,7 @@ TEST(Hoffman3D, PlaneStressConstrainedMatchesThePlaneStressReturn)
     material::ElasticMaterial m;
     Strengths s;
   };
-  for (const auto& c : {Case{test::t300(), t300_strengths()}, Case{t800(), t800_strengths()}})
+  for (const auto& c : {Case{test::t300(), t300_strengths()}, Case{test::t800(), t800_strengths()}})
   {
     const auto h2 = hoffman_plane_stress(c.s);
     const auto h3 = hoffman_3d(c.s);
