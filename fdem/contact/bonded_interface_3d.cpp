@@ -420,8 +420,10 @@ void BondedInterfaces3D::remap(const mesh::BoundaryFaces& boundary, std::span<co
   auto P = [&](std::int32_t n) { return &x0[3 * static_cast<std::size_t>(n)]; };
   std::vector<std::int32_t> origin(static_cast<std::size_t>(nn));
   std::iota(origin.begin(), origin.begin() + num_old_nodes, 0);
+  // A copy's origin is its node's; a node inserted on an edge is its own.
   for (std::size_t k = 0; k < new_nodes.size(); ++k)
-    origin[num_old_nodes + k] = origin[new_nodes[k].a];
+    origin[num_old_nodes + k] =
+        new_nodes[k].copy() ? origin[new_nodes[k].a] : num_old_nodes + static_cast<std::int32_t>(k);
   auto dist = [&](std::int32_t a, std::int32_t b)
   {
     double s = 0;
@@ -468,6 +470,23 @@ void BondedInterfaces3D::remap(const mesh::BoundaryFaces& boundary, std::span<co
   }
   for (const auto& t : all)
     by_origin.emplace(key(t.n), t);
+  // Boundary triangles by node (CSR).
+  std::vector<std::int32_t> tri_off(static_cast<std::size_t>(nn) + 1, 0), tri_of;
+  for (const auto& t : all)
+    for (auto n : t.n)
+      ++tri_off[n + 1];
+  std::partial_sum(tri_off.begin(), tri_off.end(), tri_off.begin());
+  tri_of.resize(tri_off.back());
+  {
+    std::vector<std::int32_t> fill(tri_off.begin(), tri_off.end() - 1);
+    for (std::size_t t = 0; t < all.size(); ++t)
+      for (auto n : all[t].n)
+        tri_of[fill[n]++] = static_cast<std::int32_t>(t);
+  }
+  // Descendants of a set of old nodes: copies and nodes inserted between
+  // two of them (recipes come after their parents).
+  std::vector<std::uint8_t> in(static_cast<std::size_t>(nn), 0);
+  std::vector<std::int32_t> members;
   // Bonded triangles whose nodes changed.
   for (std::size_t i = 0; i < node_.size(); ++i)
   {
@@ -492,8 +511,58 @@ void BondedInterfaces3D::remap(const mesh::BoundaryFaces& boundary, std::span<co
       if (!pick)
         pick = &t;
     }
-    if (same || !pick)
+    if (same)
       continue;
+    if (!pick)
+    {
+      // The triangle was cut (split wedges): the bond goes to the boundary
+      // triangle among its descendants that holds its bonded point, with
+      // the weights of that point there.
+      members.assign(tn, tn + 3);
+      for (const std::int32_t m : members)
+        in[m] = 1;
+      for (std::size_t k = 0; k < new_nodes.size(); ++k)
+        if (in[new_nodes[k].a] && in[new_nodes[k].b])
+        {
+          const auto m = num_old_nodes + static_cast<std::int32_t>(k);
+          in[m] = 1;
+          members.push_back(m);
+        }
+      const double w1 = w_[2 * i], w2 = w_[2 * i + 1];
+      double pt[3];
+      for (int d = 0; d < 3; ++d)
+        pt[d] = (1 - w1 - w2) * P(tn[0])[d] + w1 * P(tn[1])[d] + w2 * P(tn[2])[d];
+      double best = std::numeric_limits<double>::infinity();
+      std::int32_t best_t = -1;
+      double bw1 = 0, bw2 = 0;
+      for (const std::int32_t m : members)
+        for (std::int32_t q = tri_off[m]; q < tri_off[m + 1]; ++q)
+        {
+          const auto& t = all[tri_of[q]];
+          if (!in[t.n[0]] || !in[t.n[1]] || !in[t.n[2]])
+            continue;
+          double n1[3];
+          normal(t.n, n1);
+          if (dot3(n0, n1) < 0.5)
+            continue;
+          const TriGeo g = project(pt, P(t.n[0]), P(t.n[1]), P(t.n[2]));
+          if (!g.ok)
+            continue;
+          // Outside by how much (0 inside), then the distance off the plane.
+          const double out = std::max({0.0, -g.b1, -g.b2, g.b1 + g.b2 - 1});
+          const double score = out + 1e-3 * std::abs(g.g);
+          if (score < best)
+            best = score, best_t = tri_of[q], bw1 = g.b1, bw2 = g.b2;
+        }
+      for (const std::int32_t m : members)
+        in[m] = 0;
+      if (best_t >= 0)
+      {
+        std::copy(all[best_t].n, all[best_t].n + 3, tn);
+        w_[2 * i] = bw1, w_[2 * i + 1] = bw2;
+      }
+      continue;
+    }
     // Same orientation: the node of each origin in turn (weights unchanged).
     std::int32_t out[3];
     for (int j = 0; j < 3; ++j)
@@ -514,18 +583,6 @@ void BondedInterfaces3D::remap(const mesh::BoundaryFaces& boundary, std::span<co
     }
   if (!any)
     return;
-  std::vector<std::int32_t> tri_off(static_cast<std::size_t>(nn) + 1, 0), tri_of;
-  for (const auto& t : all)
-    for (auto n : t.n)
-      ++tri_off[n + 1];
-  std::partial_sum(tri_off.begin(), tri_off.end(), tri_off.begin());
-  tri_of.resize(tri_off.back());
-  {
-    std::vector<std::int32_t> fill(tri_off.begin(), tri_off.end() - 1);
-    for (std::size_t t = 0; t < all.size(); ++t)
-      for (auto n : all[t].n)
-        tri_of[fill[n]++] = static_cast<std::int32_t>(t);
-  }
   auto share = [&](std::int32_t m, const double* facing)
   {
     double a = 0;

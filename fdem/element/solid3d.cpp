@@ -1087,6 +1087,57 @@ void Solid3D::set_cracked(std::int32_t c)
         }
 }
 
+std::vector<std::int64_t> Solid3D::first_points() const
+{
+  std::vector<std::int64_t> first(static_cast<std::size_t>(num_cells_), -1);
+  for (const auto& grp : groups_)
+    for (std::size_t e = 0; e < grp.cell.size(); ++e)
+      first[grp.cell[e]] = grp.gp_offset + static_cast<std::int64_t>(e) * grp.ngp;
+  return first;
+}
+
+void Solid3D::inherit_failure_state(const FailureState& old,
+                                    std::span<const std::int64_t> old_first,
+                                    std::span<const std::int32_t> parent)
+{
+  if (!has_failure_)
+    return;
+  for (const auto& grp : groups_)
+    for (std::size_t e = 0; e < grp.cell.size(); ++e)
+    {
+      const std::int32_t c = grp.cell[e];
+      const std::int32_t pc = parent[c];
+      if (pc < 0 || static_cast<std::size_t>(pc) >= old_first.size() || old_first[pc] < 0)
+        continue;
+      const Section& sec = sections_[grp.section[e]];
+      const FailureData& d = fdata_[grp.section[e]];
+      for (int q = 0; q < grp.ngp; ++q)
+      {
+        const auto p = static_cast<std::size_t>(grp.gp_offset) + e * grp.ngp + q;
+        const auto o = static_cast<std::size_t>(old_first[pc]) + q;
+        std::copy_n(&old.eps_p[6 * o], 6, &state_.eps_p[6 * p]);
+        state_.kappa[p] = old.kappa[o];
+        state_.mode[p] = old.mode[o];
+        state_.failed[p] = old.failed[o];
+        state_.kappa_u[p] = old.kappa_u[o];
+        // kappa_u depends on the band width of the element itself.
+        if (old.kappa_u[o] > 0 && sec.failure.enabled)
+        {
+          const bool fibre =
+              state_.mode[p] == static_cast<std::uint8_t>(material::FailureMode::fibre);
+          state_.kappa_u[p] =
+              material::softening_for(fibre ? d.ft_fibre : d.ft_matrix,
+                                      fibre ? d.Gf_fibre : d.Gf_matrix,
+                                      lc_[2 * static_cast<std::size_t>(c) + (fibre ? 0 : 1)])
+                  .kappa_u;
+          // The same point of the softening law: sbar = 1 - kappa / kappa_u
+          // kept (a failed point stays exhausted).
+          state_.kappa[p] = old.kappa[o] * (state_.kappa_u[p] / old.kappa_u[o]);
+        }
+      }
+    }
+}
+
 void Solid3D::inherit_failure_state(const FailureState& old)
 {
   if (!has_failure_)

@@ -117,6 +117,15 @@ public:
   /// separation: the same cells, types and order); old from failure_state()
   /// before the rebuild.
   void inherit_failure_state(const FailureState& old);
+  /// Per cell: the index of its first integration point in the failure
+  /// state (its points follow).
+  std::vector<std::int64_t> first_points() const;
+  /// Carry the failure state over a rebuild that cut cells (split wedges):
+  /// cell c takes the state of the points of its parent[c] in the old state
+  /// (old_first: first_points() before the rebuild; the same cell type, so
+  /// the same number of points), with kappa_u for its own band width.
+  void inherit_failure_state(const FailureState& old, std::span<const std::int64_t> old_first,
+                             std::span<const std::int32_t> parent);
   /// Band width l_c of cell c for a mode (see docs/design.md), mm.
   double band_width(std::int32_t c, material::FailureMode mode) const
   {

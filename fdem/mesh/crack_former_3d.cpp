@@ -2,6 +2,8 @@
 
 #include "mesh/bodies.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -343,6 +345,189 @@ TopologyChange separate_faces_3d(std::vector<double>& x, std::vector<std::int32_
   for (const auto& r : ch.new_nodes)
     for (int d = 0; d < 3; ++d)
       x.push_back(x[3 * static_cast<std::size_t>(r.a) + d]);
+  return ch;
+}
+
+namespace
+{
+/// The 2D shadow of the wedges: their bottom triangles as a 2D mesh.
+struct Shadow
+{
+  std::vector<std::int32_t> wedge;    ///< 3D cell of each 2D cell
+  std::vector<std::int32_t> bot, top; ///< 3D bottom and top node of each 2D node
+  std::vector<std::int32_t> index;    ///< per 3D node: its 2D node (bottom nodes), else -1
+  std::string problem;
+};
+
+Shadow shadow_of(std::span<const double> x, std::span<const std::int32_t> cells,
+                 std::span<const std::int32_t> offsets, std::span<const CellType> types)
+{
+  Shadow sh;
+  const auto nn = x.size() / 3;
+  sh.index.assign(nn, -1);
+  std::vector<std::uint8_t> is_top(nn, 0);
+  for (std::size_t c = 0; c < types.size(); ++c)
+  {
+    if (types[c] != CellType::wedge6)
+      continue;
+    const std::int32_t* n = &cells[offsets[c]];
+    for (int k = 0; k < 3; ++k)
+      is_top[n[k + 3]] = 1;
+  }
+  for (std::size_t c = 0; c < types.size() && sh.problem.empty(); ++c)
+  {
+    if (types[c] != CellType::wedge6)
+      continue;
+    const std::int32_t* n = &cells[offsets[c]];
+    auto X = [&](int a, int d) { return x[3 * static_cast<std::size_t>(n[a]) + d]; };
+    const double area2 =
+        (X(1, 0) - X(0, 0)) * (X(2, 1) - X(0, 1)) - (X(1, 1) - X(0, 1)) * (X(2, 0) - X(0, 0));
+    if (!(area2 > 0))
+    {
+      sh.problem =
+          fmt::format("wedge {}: its bottom triangle is not counter-clockwise seen from +z", c);
+      break;
+    }
+    for (int k = 0; k < 3; ++k)
+    {
+      const std::int32_t b = n[k], t = n[k + 3];
+      if (is_top[b])
+      {
+        sh.problem = fmt::format("wedge {}: node {} is a bottom node of it and a top node of "
+                                 "another wedge (a ply of more than one wedge layer)",
+                                 c, b);
+        break;
+      }
+      if (sh.index[b] < 0)
+      {
+        sh.index[b] = static_cast<std::int32_t>(sh.bot.size());
+        sh.bot.push_back(b);
+        sh.top.push_back(t);
+      }
+      else if (sh.top[sh.index[b]] != t)
+      {
+        sh.problem = fmt::format("wedge {}: its bottom node {} has two top nodes", c, b);
+        break;
+      }
+    }
+    sh.wedge.push_back(static_cast<std::int32_t>(c));
+  }
+  return sh;
+}
+} // namespace
+
+std::string split_wedges_problem(std::span<const double> x, std::span<const std::int32_t> cells,
+                                 std::span<const std::int32_t> offsets,
+                                 std::span<const CellType> types)
+{
+  return shadow_of(x, cells, offsets, types).problem;
+}
+
+TopologyChange split_wedges_3d(std::vector<double>& x, std::vector<std::int32_t>& cells,
+                               std::vector<std::int32_t>& offsets, std::vector<CellType>& types,
+                               std::vector<std::uint8_t>& crack_faces,
+                               std::span<const CrackRequest> requests, const CrackOptions& options)
+{
+  const auto nc = static_cast<std::int32_t>(types.size());
+  const auto nn = static_cast<std::int32_t>(x.size() / 3);
+  TopologyChange ch;
+  ch.num_old_nodes = nn;
+  ch.num_old_cells = nc;
+  ch.cell_parent.resize(static_cast<std::size_t>(nc));
+  std::iota(ch.cell_parent.begin(), ch.cell_parent.end(), 0);
+  if (requests.empty())
+    return ch;
+  Shadow sh = shadow_of(x, cells, offsets, types);
+  if (!sh.problem.empty())
+  {
+    ch.refused = static_cast<std::int32_t>(requests.size());
+    return ch;
+  }
+  const auto nw = static_cast<std::int32_t>(sh.wedge.size());
+  std::vector<std::int32_t> w_of(static_cast<std::size_t>(nc), -1);
+  for (std::int32_t i = 0; i < nw; ++i)
+    w_of[sh.wedge[i]] = i;
+  // The 2D mesh: x, y of the bottom nodes; bottom triangles; the flags of
+  // the vertical faces (face 2 + k over edge k).
+  std::vector<double> x2(2 * sh.bot.size());
+  for (std::size_t i = 0; i < sh.bot.size(); ++i)
+    for (int d = 0; d < 2; ++d)
+      x2[2 * i + d] = x[3 * static_cast<std::size_t>(sh.bot[i]) + d];
+  std::vector<std::int32_t> cells2(3 * static_cast<std::size_t>(nw));
+  std::vector<std::uint8_t> flags2(static_cast<std::size_t>(nw));
+  for (std::int32_t i = 0; i < nw; ++i)
+  {
+    const std::int32_t* n = &cells[offsets[sh.wedge[i]]];
+    for (int k = 0; k < 3; ++k)
+      cells2[3 * i + k] = sh.index[n[k]];
+    flags2[i] = static_cast<std::uint8_t>((crack_faces[sh.wedge[i]] >> 2) & 7u);
+  }
+  std::vector<CrackRequest> req2;
+  for (const auto& r : requests)
+  {
+    if (r.cell < 0 || r.cell >= nc || w_of[r.cell] < 0)
+    {
+      ++ch.refused;
+      continue;
+    }
+    CrackRequest q = r;
+    q.cell = w_of[r.cell];
+    req2.push_back(q);
+  }
+  CrackOptions opt = options;
+  opt.method = CrackMethod::split;
+  const auto nn2 = static_cast<std::int32_t>(sh.bot.size());
+  const TopologyChange ch2 = form_cracks(x2, cells2, flags2, req2, opt);
+  // New nodes: each 2D node makes a bottom and a top node, in that order.
+  for (const auto& r : ch2.new_nodes)
+  {
+    const std::int32_t b = static_cast<std::int32_t>(x.size() / 3);
+    for (const auto* side : {&sh.bot, &sh.top})
+    {
+      const std::int32_t a3 = (*side)[r.a], b3 = (*side)[r.b];
+      for (int d = 0; d < 3; ++d)
+        x.push_back((1 - r.t) * x[3 * static_cast<std::size_t>(a3) + d] +
+                    r.t * x[3 * static_cast<std::size_t>(b3) + d]);
+      ch.new_nodes.push_back({a3, b3, r.t});
+    }
+    sh.bot.push_back(b);
+    sh.top.push_back(b + 1);
+  }
+  (void)nn2;
+  // Cells: the old wedges get their new nodes, the new triangles become
+  // wedges appended after the old cells.
+  const auto nc2 = static_cast<std::int32_t>(ch2.cell_parent.size());
+  for (std::int32_t i = 0; i < nc2; ++i)
+  {
+    std::int32_t c3;
+    if (i < nw)
+      c3 = sh.wedge[i];
+    else
+    {
+      c3 = static_cast<std::int32_t>(types.size());
+      types.push_back(CellType::wedge6);
+      cells.resize(cells.size() + 6);
+      offsets.push_back(static_cast<std::int32_t>(cells.size()));
+      crack_faces.push_back(0);
+      ch.cell_parent.push_back(sh.wedge[ch2.cell_parent[i]]);
+    }
+    std::int32_t* n = &cells[offsets[c3]];
+    for (int k = 0; k < 3; ++k)
+    {
+      n[k] = sh.bot[cells2[3 * i + k]];
+      n[k + 3] = sh.top[cells2[3 * i + k]];
+    }
+    crack_faces[c3] = static_cast<std::uint8_t>((crack_faces[c3] & 3u) | ((flags2[i] & 7u) << 2));
+  }
+  for (const auto c : ch2.cracked)
+    ch.cracked.push_back(sh.wedge[c]);
+  for (const auto c : ch2.deferred)
+    ch.deferred.push_back(sh.wedge[c]);
+  ch.splits = ch2.splits;
+  ch.along_edges = ch2.along_edges;
+  ch.refused += ch2.refused;
+  ch.separated_nodes = 2 * ch2.separated_nodes;
+  ch.detached = ch2.detached;
   return ch;
 }
 

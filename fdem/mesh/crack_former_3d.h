@@ -24,6 +24,7 @@
 
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace fdem::mesh
@@ -49,6 +50,33 @@ TopologyChange separate_faces_3d(std::vector<double>& x, std::vector<std::int32_
                                  std::vector<std::uint8_t>& crack_faces,
                                  std::span<const CrackRequest> requests,
                                  const CrackOptions3D& options = {});
+
+/// Empty when the wedges of the mesh can be split by split_wedges_3d: every
+/// wedge's top triangle lies over its bottom one (node k + 3 the partner of
+/// node k) with one partner per node, no node is both a bottom and a top
+/// node (plies of one wedge layer) and every bottom triangle is
+/// counter-clockwise seen from +z; else the reason, naming a wedge.
+std::string split_wedges_problem(std::span<const double> x, std::span<const std::int32_t> cells,
+                                 std::span<const std::int32_t> offsets,
+                                 std::span<const CellType> types);
+
+/// Cracks through wedges by the 2D splitting scheme (form_cracks with
+/// `split`, paper Figure 4) extruded through the ply: the bottom triangles
+/// of the wedges form a 2D mesh (their x, y), the crack is formed there
+/// (cut lines, new nodes on cut edges, neighbours divided for
+/// compatibility, node separation), and every change is extruded: a node
+/// inserted on a bottom edge gets its partner on the top edge at the same
+/// fraction, a copy its partner's copy, every new triangle its wedge.
+/// Preconditions: split_wedges_problem() is empty. `cells`, `offsets`,
+/// `types` and `crack_faces` grow by the new cells (appended after the old
+/// ones, which keep their index); `x` by the new nodes (in the order of the
+/// recipes). Requests on cells other
+/// than wedges are refused.
+TopologyChange split_wedges_3d(std::vector<double>& x, std::vector<std::int32_t>& cells,
+                               std::vector<std::int32_t>& offsets, std::vector<CellType>& types,
+                               std::vector<std::uint8_t>& crack_faces,
+                               std::span<const CrackRequest> requests,
+                               const CrackOptions& options = {});
 
 /// Connected components of a mixed 3D mesh (cells sharing a node are
 /// joined): the fragment of every cell, numbered in order of the lowest

@@ -299,13 +299,8 @@ Model read_model(const std::filesystem::path& path)
           f->fail("band_width", "must be 'across_crack' (the element's width across the crack) "
                                 "or 'cbrt_volume' (the cube root of the element's volume)");
         sf.projected_band = bw == "across_crack";
-        // 3D: node separation along the wedges' vertical faces, or none (the
-        // default: the failed band stays smeared).
+        // 3D: the default is none (the failed band stays smeared).
         const std::string crack = f->string("crack", gd == 3 ? "none" : "split");
-        if (gd == 3 && crack == "split")
-          f->fail("crack", "'split' is available for 2D meshes only; use 'separate' (node "
-                           "separation along the wedges' vertical faces) or 'none' (the default "
-                           "in 3D: the failed band stays smeared)");
         if (crack == "split")
           sf.crack = mesh::CrackMethod::split;
         else if (crack == "separate")

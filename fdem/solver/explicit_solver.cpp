@@ -56,13 +56,25 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
       node_body_[n] = body_[c];
   if (dim_ == 3)
   {
-    // 3D cracks are formed by node separation only (mesh::separate_faces_3d).
+    // 3D cracks: node separation, or the 2D splitting scheme extruded
+    // through plies of one wedge layer; one method per model.
+    bool sep = false, spl = false;
     for (const auto& sec : model.sections)
-      if (sec.failure.enabled && sec.failure.crack == mesh::CrackMethod::split)
-        throw InputError(fmt::format("{}: part '{}': crack = \"split\" is available for 2D meshes "
-                                     "only ({}); use \"separate\" (node separation along the "
-                                     "wedges' vertical faces) or \"none\"",
-                                     model.file, sec.name, model.mesh.source));
+      if (sec.failure.enabled)
+      {
+        sep = sep || sec.failure.crack == mesh::CrackMethod::separate;
+        spl = spl || sec.failure.crack == mesh::CrackMethod::split;
+      }
+    if (sep && spl)
+      throw InputError(fmt::format("{}: parts use both crack = \"split\" and \"separate\"; a 3D "
+                                   "model forms its cracks one way",
+                                   model.file));
+    if (spl)
+      if (const auto why = mesh::split_wedges_problem(x_, cells_, cell_offsets_, cell_types_);
+          !why.empty())
+        throw InputError(fmt::format("{}: crack = \"split\" needs plies of one wedge layer each, "
+                                     "extruded along +z ({}: {}); use \"separate\"",
+                                     model.file, model.mesh.source, why));
   }
   const std::size_t nd = x_.size();
   u_.assign(nd, 0.0);
@@ -515,34 +527,128 @@ void ExplicitSolver::form_cracks_3d()
     }
   if (requests.empty())
     return;
-  apply_cracks_3d(requests);
+  {
+    // Nothing new since the last attempt (the same failed cells, all
+    // deferred, the same mesh): a crack can only reach them after a change.
+    std::vector<std::int32_t> cells;
+    for (const auto& r : requests)
+      cells.push_back(r.cell);
+    std::sort(cells.begin(), cells.end());
+    if (deferred_version_ == mesh_version_ && cells == deferred_cells_)
+      return;
+  }
+  apply_cracks_3d(requests, crack_method_3d());
 }
 
-void ExplicitSolver::apply_cracks_3d(const std::vector<mesh::CrackRequest>& requests)
+mesh::CrackMethod ExplicitSolver::crack_method_3d() const
 {
-  const auto nc = static_cast<std::int32_t>(section_.size());
+  for (const auto& sec : model_.sections)
+    if (sec.failure.enabled && sec.failure.crack != mesh::CrackMethod::none)
+      return sec.failure.crack;
+  return mesh::CrackMethod::none;
+}
+
+void ExplicitSolver::apply_cracks_3d(const std::vector<mesh::CrackRequest>& requests,
+                                     mesh::CrackMethod method)
+{
   const double ke_before = nodal_kinetic_energy();
   const auto old_state = solids_.failure_state();
+  const auto old_first = solids_.first_points();
   auto change =
-      mesh::separate_faces_3d(x_, cells_, cell_offsets_, cell_types_, crack_edges_, requests);
-  // Every request gets a crack group, formed or refused (it is not asked
-  // again; a refused cell stays failed, without stress).
+      method == mesh::CrackMethod::split
+          ? mesh::split_wedges_3d(x_, cells_, cell_offsets_, cell_types_, crack_edges_, requests)
+          : mesh::separate_faces_3d(x_, cells_, cell_offsets_, cell_types_, crack_edges_, requests);
+  const auto nc = static_cast<std::int32_t>(change.cell_parent.size());
+  const bool split = method == mesh::CrackMethod::split;
+  // Splitting defers a cell that touches neither a crack tip nor the free
+  // boundary (as in 2D): it is asked again once the mesh has changed. With
+  // all deferred nothing changed: wait.
+  if (change.cracked.empty() && change.refused == 0)
+  {
+    deferred_cells_ = change.deferred;
+    std::sort(deferred_cells_.begin(), deferred_cells_.end());
+    deferred_version_ = mesh_version_;
+    return;
+  }
+  // Every other request gets a crack group, formed or refused (it is not
+  // asked again; a refused cell stays failed, without stress); deferred
+  // cells (splitting: not yet at a tip or the boundary; node separation:
+  // beside a crack, which carries their opening) get none and are asked
+  // again after the next change; the new cells of a split take their
+  // parent's group.
+  crack_group_.resize(static_cast<std::size_t>(nc), -1);
+  std::vector<std::uint8_t> wait(static_cast<std::size_t>(change.num_old_cells), 0);
+  for (const auto c : change.deferred)
+    wait[c] = 1;
   for (const auto& r : requests)
-    if (crack_group_[r.cell] < 0)
+    if (crack_group_[r.cell] < 0 && !wait[r.cell])
       crack_group_[r.cell] = next_crack_group_++;
+  for (std::int32_t c = change.num_old_cells; c < nc; ++c)
+    crack_group_[c] = crack_group_[change.cell_parent[c]];
   crack_stats_.batches += 1;
   crack_stats_.cracks += static_cast<long>(change.cracked.size());
+  crack_stats_.splits += change.splits;
   crack_stats_.along_edges += change.along_edges;
   crack_stats_.refused += change.refused;
   crack_stats_.separated_nodes += change.separated_nodes;
   apply_topology_change(change);
-  solids_.inherit_failure_state(old_state);
+  if (change.num_old_cells == nc)
+    solids_.inherit_failure_state(old_state);
+  else
+    solids_.inherit_failure_state(old_state, old_first, change.cell_parent);
   // A failed cell with an open crack face (both sides separated) is
   // cracked: elastic again about its plastic strain (the crack carries the
   // opening); so is a failed cell of the wake that touches an open crack
   // face. At a tip the crack face is still shared and the cell stays failed.
-  const auto open = mesh::open_crack_faces(cells_, cell_offsets_, cell_types_, crack_edges_);
+  // A crack face is open along its whole extent when it is no longer
+  // shared and every node of it is separated (it has copies) or on the
+  // free lateral boundary (as in 2D: a crack face ending at a tip, whose
+  // tip nodes are still shared, is not open yet).
   const auto nn = static_cast<std::size_t>(x_.size() / 3);
+  node_separated_.resize(nn, 0);
+  for (std::size_t k = 0; k < change.new_nodes.size(); ++k)
+    if (change.new_nodes[k].copy())
+      node_separated_[change.new_nodes[k].a] = node_separated_[change.num_old_nodes + k] = 1;
+  auto open = mesh::open_crack_faces(cells_, cell_offsets_, cell_types_, crack_edges_);
+  {
+    std::vector<std::uint8_t> free_side(nn, 0);
+    const auto bf = mesh::extract_boundary_faces(cells_, cell_offsets_, cell_types_,
+                                                 static_cast<std::int32_t>(nn));
+    for (std::int32_t f = 0; f < bf.num_faces(); ++f)
+    {
+      const std::int32_t c = bf.face_cell[f];
+      const std::int32_t* q = &bf.faces[4 * static_cast<std::size_t>(f)];
+      if (q[3] < 0)
+        continue; // a triangle: a ply's top or bottom
+      bool flagged = false;
+      const auto& ft = mesh::faces_of(cell_types_[c]);
+      for (int g = 0; g < ft.count && !flagged; ++g)
+        if (crack_edges_[c] >> g & 1u)
+        {
+          bool same = true;
+          for (int j = 0; j < 4 && same; ++j)
+            same = cells_[cell_offsets_[c] + ft.nodes[g][j]] == q[j];
+          flagged = same;
+        }
+      if (!flagged)
+        for (int j = 0; j < 4; ++j)
+          free_side[q[j]] = 1;
+    }
+    for (std::int32_t c = 0; c < nc; ++c)
+      if (open[c])
+      {
+        const auto& ft = mesh::faces_of(cell_types_[c]);
+        for (int f = 0; f < ft.count; ++f)
+          if (open[c] >> f & 1u)
+            for (int j = 0; j < 4; ++j)
+              if (ft.nodes[f][j] >= 0)
+              {
+                const std::int32_t m = cells_[cell_offsets_[c] + ft.nodes[f][j]];
+                if (split && !node_separated_[m] && !free_side[m])
+                  open[c] = static_cast<std::uint8_t>(open[c] & ~(1u << f));
+              }
+      }
+  }
   std::vector<std::uint8_t> open_node(nn, 0);
   for (std::int32_t c = 0; c < nc; ++c)
     if (open[c])
@@ -556,13 +662,27 @@ void ExplicitSolver::apply_cracks_3d(const std::vector<mesh::CrackRequest>& requ
     }
   std::vector<double> soft(static_cast<std::size_t>(nc)), failed(soft.size()), mode(soft.size());
   solids_.cell_failure(soft, failed, mode);
+  // As in 2D: a crack group is open when one of its cells has an open crack
+  // face; then all its cells (the pieces of a split cell) are cracked. A
+  // failed cell without a crack of its own that touches an open crack face
+  // is relieved by it (the wake). At a tip the face is still shared, and
+  // the cell stays failed, as in the smeared band.
+  std::vector<std::uint8_t> open_group(static_cast<std::size_t>(next_crack_group_), 0);
+  for (std::int32_t c = 0; c < nc; ++c)
+    if (open[c] && crack_group_[c] >= 0)
+      open_group[crack_group_[c]] = 1;
   for (std::int32_t c = 0; c < nc; ++c)
   {
     if (failed[c] != 1)
       continue;
-    bool relieved = open[c] != 0;
+    bool relieved = crack_group_[c] >= 0 && open_group[crack_group_[c]];
+    // Splitting: only a cell without a crack of its own is relieved by
+    // touching an open face (its tip pieces stay failed, as in 2D). Node
+    // separation cuts along faces only, so every failed cell touching an
+    // open face is relieved: left failed at a tip, a cell under load (the
+    // crushed zone of the plate case) collapses without stress.
     for (std::int32_t i = cell_offsets_[c]; i < cell_offsets_[c + 1] && !relieved; ++i)
-      relieved = open_node[cells_[i]] != 0;
+      relieved = (!split || crack_group_[c] < 0) && open_node[cells_[i]] != 0;
     if (!relieved)
       continue;
     if (crack_group_[c] < 0)
@@ -662,9 +782,7 @@ void ExplicitSolver::form_cracks(std::span<const mesh::CrackRequest> requests,
   const std::vector<mesh::CrackRequest> list(requests.begin(), requests.end());
   if (dim_ == 3)
   {
-    if (method != mesh::CrackMethod::separate)
-      throw std::logic_error("form_cracks: 3D meshes crack by node separation only");
-    apply_cracks_3d(list);
+    apply_cracks_3d(list, method);
     return;
   }
   if (method == mesh::CrackMethod::split)

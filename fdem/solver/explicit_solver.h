@@ -185,7 +185,9 @@ private:
   /// Form the cracks of the elements that failed in the last step.
   void form_cracks();
   void form_cracks_3d();
-  void apply_cracks_3d(const std::vector<mesh::CrackRequest>& requests);
+  void apply_cracks_3d(const std::vector<mesh::CrackRequest>& requests, mesh::CrackMethod method);
+  /// The crack method of the 3D model's failing parts (one per model).
+  mesh::CrackMethod crack_method_3d() const;
   void count_fragments();
   void apply_cracks(const std::vector<mesh::CrackRequest>& split,
                     const std::vector<mesh::CrackRequest>& separate);
@@ -228,6 +230,8 @@ private:
   // (pieces of one failed element share it; -1: none), fragments.
   bool forms_cracks_ = false;
   std::vector<std::uint8_t> crack_edges_;
+  /// 3D, per node: separated by a crack (it has copies, or is one).
+  std::vector<std::uint8_t> node_separated_;
   std::vector<std::int32_t> crack_group_;
   std::int32_t next_crack_group_ = 0;
   std::vector<std::int32_t> fragment_;

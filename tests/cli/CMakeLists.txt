@@ -300,7 +300,7 @@ fdem_cli_test(solid3d_interface 0
               "mesh .*solid3d_plate[.]geo: [0-9]+ nodes, .*2 parts.*stable dt [0-9.e+-]+ s"
               ARGS check ${D}/solid3d_interface.toml)
 fdem_cli_test(solid3d_failure 2
-              "solid3d_failure[.]toml:[0-9]+:[0-9]+: parts.1.[.]failure[.]crack = .split.: .split. is available for 2D meshes only. use .separate."
+              "solid3d_failure[.]toml: crack = .split. needs plies of one wedge layer each, extruded along [+]z [(].*solid3d_plate[.]geo: wedge [0-9]+: node [0-9]+ is a bottom node of it and a top node of another wedge"
               ARGS check ${D}/solid3d_failure.toml)
 fdem_cli_test(solid3d_surface_part 2
               "solid3d_surface_part[.]toml:8:[0-9]+: parts.1.[.]group = 'top': a part must be a volume physical group with cells [(]the mesh is 3D[)]"

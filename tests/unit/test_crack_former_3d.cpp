@@ -220,3 +220,81 @@ TEST(CrackFormer3D, MultiLayerPlySeparatesThroughItsThickness)
   EXPECT_GE(mesh::connected_components(p.cells, p.offsets, nn, frag), 2);
   expect_valid(p, v0);
 }
+
+TEST(CrackFormer3D, SplitThroughWedgesExtrudesThe2DScheme)
+{
+  // The 2D splitting scheme on the bottom triangles, extruded: oblique
+  // cracks (30 degrees from y) through a band of failed cells cut wedges
+  // (new nodes on their edges, bottom and top at the same fraction) and
+  // divide the neighbours exactly as form_cracks does on the 2D mesh of the
+  // bottom triangles (compared: cells, nodes, splits, fragments); every
+  // wedge stays a prism over its bottom triangle, counter-clockwise, and
+  // the volume is unchanged.
+  auto p = ply(8, 4);
+  ASSERT_EQ(mesh::split_wedges_problem(p.x, p.cells, p.offsets, p.types), "");
+  const double v0 = volume(p);
+  const double th = (90.0 - 30.0) * std::acos(-1.0) / 180;
+  const auto req = column(p, 1.0, 2.5, std::cos(th), std::sin(th));
+  // The same on the 2D mesh of the bottom triangles (nodes at z = 0).
+  std::vector<double> x2;
+  std::vector<std::int32_t> cells2, index(p.x.size() / 3, -1);
+  for (std::size_t c = 0; c < p.types.size(); ++c)
+    for (int k = 0; k < 3; ++k)
+    {
+      const std::int32_t n = p.cells[p.offsets[c] + k];
+      if (index[n] < 0)
+      {
+        index[n] = static_cast<std::int32_t>(x2.size() / 2);
+        x2.push_back(p.x[3 * static_cast<std::size_t>(n)]);
+        x2.push_back(p.x[3 * static_cast<std::size_t>(n) + 1]);
+      }
+      cells2.push_back(index[n]);
+    }
+  std::vector<std::uint8_t> flags2(p.types.size(), 0);
+  mesh::CrackOptions opt;
+  const auto c2 = mesh::form_cracks(x2, cells2, flags2, std::span(req), opt);
+  const auto nc0 = p.types.size();
+  const auto cs = mesh::split_wedges_3d(p.x, p.cells, p.offsets, p.types, p.flags, std::span(req));
+  EXPECT_GT(cs.splits, 0);
+  EXPECT_EQ(cs.splits, c2.splits);
+  EXPECT_EQ(cs.cracked.size(), c2.cracked.size());
+  EXPECT_EQ(p.types.size(), cells2.size() / 3);
+  EXPECT_GT(p.types.size(), nc0) << "cut cells and divided neighbours add wedges";
+  EXPECT_EQ(cs.new_nodes.size(), 2 * c2.new_nodes.size());
+  EXPECT_EQ(cs.cell_parent, c2.cell_parent);
+  EXPECT_EQ(p.offsets.size(), p.types.size() + 1);
+  EXPECT_EQ(p.flags.size(), p.types.size());
+  expect_valid(p, v0);
+  for (std::size_t c = 0; c < p.types.size(); ++c)
+  {
+    const std::int32_t* n = &p.cells[p.offsets[c]];
+    auto X = [&](int a, int d) { return p.x[3 * static_cast<std::size_t>(n[a]) + d]; };
+    for (int k = 0; k < 3; ++k)
+    {
+      EXPECT_NEAR(X(k + 3, 0), X(k, 0), 1e-12);
+      EXPECT_NEAR(X(k + 3, 1), X(k, 1), 1e-12);
+      EXPECT_NEAR(X(k + 3, 2) - X(k, 2), 0.5, 1e-12);
+      // The same 2D triangle under it, and the flags of its vertical faces.
+      EXPECT_NEAR(X(k, 0), x2[2 * static_cast<std::size_t>(cells2[3 * c + k])], 1e-12);
+      EXPECT_NEAR(X(k, 1), x2[2 * static_cast<std::size_t>(cells2[3 * c + k]) + 1], 1e-12);
+    }
+    EXPECT_EQ(p.flags[c] >> 2, flags2[c]) << "cell " << c;
+    EXPECT_GT((X(1, 0) - X(0, 0)) * (X(2, 1) - X(0, 1)) - (X(1, 1) - X(0, 1)) * (X(2, 0) - X(0, 0)),
+              0.0)
+        << "cell " << c;
+  }
+  std::vector<std::int32_t> f3, f2;
+  const auto nn = static_cast<std::int32_t>(p.x.size() / 3);
+  const auto nf3 = mesh::connected_components(p.cells, p.offsets, nn, f3);
+  const auto nf2 = mesh::connected_components(cells2, static_cast<std::int32_t>(x2.size() / 2), f2);
+  EXPECT_EQ(nf3, nf2);
+  EXPECT_GT(nf3, 1);
+  // The recipes: bottom and top nodes in pairs, interpolated at the same t.
+  ASSERT_EQ(cs.new_nodes.size() % 2, 0u);
+  for (std::size_t k = 0; k < cs.new_nodes.size(); k += 2)
+    EXPECT_EQ(cs.new_nodes[k].t, cs.new_nodes[k + 1].t);
+  // A two-layer ply cannot be split this way (its middle nodes are both).
+  auto q = ply(4, 2, 2);
+  EXPECT_NE(mesh::split_wedges_problem(q.x, q.cells, q.offsets, q.types).find("more than one"),
+            std::string::npos);
+}

@@ -21,7 +21,7 @@ namespace
 struct Result
 {
   double plastic = 0, energy_error = 0;
-  long failed = 0, steps = 0, cracks = 0, opened = 0;
+  long failed = 0, steps = 0, cracks = 0, opened = 0, splits = 0;
   std::int32_t fragments = 1;
   std::vector<double> u, load;
 };
@@ -114,6 +114,7 @@ Result pull(double h, mesh::CrackMethod crack = mesh::CrackMethod::none)
     r.failed += f > 0 ? 1 : 0;
   r.fragments = s.fragments();
   r.cracks = s.crack_stats().cracks;
+  r.splits = s.crack_stats().splits;
   r.opened = s.crack_stats().opened;
   EXPECT_TRUE(s.material_failure().empty()) << s.material_failure();
   return r;
@@ -201,4 +202,32 @@ TEST(CrackBand3D, NodeSeparationSplitsTheBarWithTheSameDissipation)
     peak = std::max(peak, p);
   for (double u = 0.03; u <= 0.0805; u += 0.01)
     EXPECT_NEAR(load_at(r, u), load_at(smeared, u), 0.05 * peak) << "u = " << u;
+}
+
+// With crack = "split" the 2D splitting scheme runs through the wedges
+// (extruded through the ply): the same dissipation and load curve as the
+// smeared band (same tolerances), and no load once the band has failed.
+// The crack segments meet at failed cells without stress (tips, as in 2D,
+// where this bar also stays one fragment), so the bar is cut mechanically,
+// not topologically.
+TEST(CrackBand3D, SplittingWedgesSplitsTheBarWithTheSameDissipation)
+{
+  const double Gf = 3.0, area = 1.0 * 1.0;
+  const auto smeared = pull(0.25);
+  const auto r = pull(0.25, mesh::CrackMethod::split);
+  std::printf("split: %ld cracks (%ld through cells), %ld cells opened, %d fragments, plastic "
+              "%.5f Gf A (smeared %.5f), energy error %.2e\n",
+              r.cracks, r.splits, r.opened, r.fragments, r.plastic / (Gf * area),
+              smeared.plastic / (Gf * area), r.energy_error);
+  EXPECT_GT(r.splits, 0);
+  EXPECT_NEAR(r.plastic / (Gf * area), 1.0, 0.05);
+  EXPECT_LT(r.energy_error, 1e-2);
+  double peak = 0;
+  for (double p : r.load)
+    peak = std::max(peak, p);
+  for (double u = 0.03; u <= 0.13; u += 0.01)
+    if (u <= 0.0805)
+      EXPECT_NEAR(load_at(r, u), load_at(smeared, u), 0.05 * peak) << "u = " << u;
+    else
+      EXPECT_LT(std::abs(load_at(r, u)), 0.1 * peak) << "u = " << u;
 }
