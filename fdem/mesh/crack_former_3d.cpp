@@ -43,6 +43,17 @@ std::vector<std::int64_t> face_neighbours(std::span<const std::int32_t> cells,
   return nb;
 }
 
+/// A change that keeps every node and cell (filled in as cracks form).
+TopologyChange no_change(std::int32_t num_nodes, std::int32_t num_cells)
+{
+  TopologyChange ch;
+  ch.num_old_nodes = num_nodes;
+  ch.num_old_cells = num_cells;
+  ch.cell_parent.resize(static_cast<std::size_t>(num_cells));
+  std::iota(ch.cell_parent.begin(), ch.cell_parent.end(), 0);
+  return ch;
+}
+
 bool face_has(std::span<const std::int32_t> cells, std::int32_t off, const FaceTable& ft, int f,
               std::int32_t n)
 {
@@ -62,11 +73,7 @@ TopologyChange separate_faces_3d(std::vector<double>& x, std::vector<std::int32_
 {
   const auto nc = static_cast<std::int32_t>(types.size());
   const auto nn = static_cast<std::int32_t>(x.size() / 3);
-  TopologyChange ch;
-  ch.num_old_nodes = nn;
-  ch.num_old_cells = nc;
-  ch.cell_parent.resize(static_cast<std::size_t>(nc));
-  std::iota(ch.cell_parent.begin(), ch.cell_parent.end(), 0);
+  TopologyChange ch = no_change(nn, nc);
   if (requests.empty())
     return ch;
   const auto nb = face_neighbours(cells, offsets, types);
@@ -430,11 +437,7 @@ TopologyChange split_wedges_3d(std::vector<double>& x, std::vector<std::int32_t>
 {
   const auto nc = static_cast<std::int32_t>(types.size());
   const auto nn = static_cast<std::int32_t>(x.size() / 3);
-  TopologyChange ch;
-  ch.num_old_nodes = nn;
-  ch.num_old_cells = nc;
-  ch.cell_parent.resize(static_cast<std::size_t>(nc));
-  std::iota(ch.cell_parent.begin(), ch.cell_parent.end(), 0);
+  TopologyChange ch = no_change(nn, nc);
   if (requests.empty())
     return ch;
   Shadow sh = shadow_of(x, cells, offsets, types);

@@ -610,6 +610,19 @@ void ExplicitSolver::apply_cracks_3d(const std::vector<mesh::CrackRequest>& requ
     if (change.new_nodes[k].copy())
       node_separated_[change.new_nodes[k].a] = node_separated_[change.num_old_nodes + k] = 1;
   auto open = mesh::open_crack_faces(cells_, cell_offsets_, cell_types_, crack_edges_);
+  // fn(f, node) for every node of every open crack face f of cell c.
+  auto for_open_face_nodes = [&](std::int32_t c, auto&& fn)
+  {
+    if (!open[c])
+      return;
+    const auto& ft = mesh::faces_of(cell_types_[c]);
+    for (int f = 0; f < ft.count; ++f)
+      if (open[c] >> f & 1u)
+        for (int j = 0; j < 4; ++j)
+          if (ft.nodes[f][j] >= 0)
+            fn(f, cells_[cell_offsets_[c] + ft.nodes[f][j]]);
+  };
+  if (split)
   {
     std::vector<std::uint8_t> free_side(nn, 0);
     const auto bf = mesh::extract_boundary_faces(cells_, cell_offsets_, cell_types_,
@@ -635,31 +648,16 @@ void ExplicitSolver::apply_cracks_3d(const std::vector<mesh::CrackRequest>& requ
           free_side[q[j]] = 1;
     }
     for (std::int32_t c = 0; c < nc; ++c)
-      if (open[c])
-      {
-        const auto& ft = mesh::faces_of(cell_types_[c]);
-        for (int f = 0; f < ft.count; ++f)
-          if (open[c] >> f & 1u)
-            for (int j = 0; j < 4; ++j)
-              if (ft.nodes[f][j] >= 0)
-              {
-                const std::int32_t m = cells_[cell_offsets_[c] + ft.nodes[f][j]];
-                if (split && !node_separated_[m] && !free_side[m])
-                  open[c] = static_cast<std::uint8_t>(open[c] & ~(1u << f));
-              }
-      }
+      for_open_face_nodes(c,
+                          [&](int f, std::int32_t m)
+                          {
+                            if (!node_separated_[m] && !free_side[m])
+                              open[c] = static_cast<std::uint8_t>(open[c] & ~(1u << f));
+                          });
   }
   std::vector<std::uint8_t> open_node(nn, 0);
   for (std::int32_t c = 0; c < nc; ++c)
-    if (open[c])
-    {
-      const auto& ft = mesh::faces_of(cell_types_[c]);
-      for (int f = 0; f < ft.count; ++f)
-        if (open[c] >> f & 1u)
-          for (int j = 0; j < 4; ++j)
-            if (ft.nodes[f][j] >= 0)
-              open_node[cells_[cell_offsets_[c] + ft.nodes[f][j]]] = 1;
-    }
+    for_open_face_nodes(c, [&](int, std::int32_t m) { open_node[m] = 1; });
   std::vector<double> soft(static_cast<std::size_t>(nc)), failed(soft.size()), mode(soft.size());
   solids_.cell_failure(soft, failed, mode);
   // As in 2D: a crack group is open when one of its cells has an open crack
