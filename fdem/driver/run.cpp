@@ -219,12 +219,6 @@ RunSummary run(const model::Model& model, const RunOptions& options)
       xdmf.cell_scalar("softening", cell_a);
       xdmf.cell_scalar("failed", cell_b);
       xdmf.cell_scalar("failure_mode", cell_c);
-      if (solver.forms_cracks())
-      {
-        const auto frag = solver.fragment_of_cell();
-        cell_a.assign(frag.begin(), frag.end());
-        xdmf.cell_scalar("fragment", cell_a);
-      }
     }
     if (solver.elements().has_failure())
     {
@@ -248,13 +242,13 @@ RunSummary run(const model::Model& model, const RunOptions& options)
       xdmf.cell_scalar("failed", cell_b);
       xdmf.cell_scalar("failure_mode", cell_c);
       xdmf.cell_tensor("plastic_strain_ply", cell_t);
-      if (solver.forms_cracks())
-      {
-        // The fragment (connected component) of every cell.
-        const auto frag = solver.fragment_of_cell();
-        cell_a.assign(frag.begin(), frag.end());
-        xdmf.cell_scalar("fragment", cell_a);
-      }
+    }
+    if (solver.forms_cracks())
+    {
+      // The fragment (connected component) of every cell.
+      const auto frag = solver.fragment_of_cell();
+      cell_a.assign(frag.begin(), frag.end());
+      xdmf.cell_scalar("fragment", cell_a);
     }
     with_bonds(
         [&](const auto& b)

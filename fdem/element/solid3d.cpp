@@ -217,6 +217,30 @@ double solid_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __rest
 }
 
 /// What the failure kernel needs besides the geometry.
+/// out = M v, M row-major 6 x 6 (ply-axes rotations and stiffnesses).
+inline void mul6(const double* __restrict M, const double* __restrict v, double* __restrict out)
+{
+  for (int i = 0; i < 6; ++i)
+  {
+    double t = 0;
+    for (int j = 0; j < 6; ++j)
+      t += M[6 * i + j] * v[j];
+    out[i] = t;
+  }
+}
+
+/// out = M^T v (a stress from the ply axes back to global axes by T^T).
+inline void mul6t(const double* __restrict M, const double* __restrict v, double* __restrict out)
+{
+  for (int i = 0; i < 6; ++i)
+  {
+    double t = 0;
+    for (int j = 0; j < 6; ++j)
+      t += M[6 * j + i] * v[j];
+    out[i] = t;
+  }
+}
+
 struct FailureContext
 {
   const Solid3D::FailureData* fd = nullptr;
@@ -274,32 +298,21 @@ double solid_forces_failure(std::int32_t e0, std::int32_t e1, const std::int32_t
         if (st.failed[p] == 2)
         {
           // Cracked: elastic about the frozen plastic strain (material axes).
-          double em[6] = {}, sm[6] = {};
-          for (int i = 0; i < 6; ++i)
-            for (int j = 0; j < 6; ++j)
-              em[i] += d.T[6 * i + j] * E[j];
+          double em[6], sm[6];
+          mul6(d.T, E, em);
           for (int i = 0; i < 6; ++i)
             em[i] -= st.eps_p[6 * p + i];
-          for (int i = 0; i < 6; ++i)
-            for (int j = 0; j < 6; ++j)
-              sm[i] += d.Cm[6 * i + j] * em[j];
+          mul6(d.Cm.data(), em, sm);
+          mul6t(d.T, sm, S);
           double ee = 0;
           for (int i = 0; i < 6; ++i)
-          {
-            double sg = 0;
-            for (int j = 0; j < 6; ++j)
-              sg += d.T[6 * j + i] * sm[j];
-            S[i] = sg;
             ee += sm[i] * em[i];
-          }
           we = 0.5 * w * ee;
         }
         else if (!check)
         {
-          double ps[6] = {};
-          for (int i = 0; i < 6; ++i)
-            for (int j = 0; j < 6; ++j)
-              ps[i] += d.Pg[6 * i + j] * S[j];
+          double ps[6];
+          mul6(d.Pg, S, ps);
           double phi = 0;
           for (int i = 0; i < 6; ++i)
             phi += 0.5 * S[i] * ps[i] + d.pg[i] * S[i];
@@ -308,17 +321,13 @@ double solid_forces_failure(std::int32_t e0, std::int32_t e1, const std::int32_t
         if (check)
         {
           // Material axes.
-          double em[6] = {};
-          for (int i = 0; i < 6; ++i)
-            for (int j = 0; j < 6; ++j)
-              em[i] += d.T[6 * i + j] * E[j];
+          double em[6];
+          mul6(d.T, E, em);
           if (st.kappa_u[p] == 0)
           {
             // First yield: the mode and the softening of this point.
-            double sm[6] = {};
-            for (int i = 0; i < 6; ++i)
-              for (int j = 0; j < 6; ++j)
-                sm[i] += d.Cm[6 * i + j] * em[j];
+            double sm[6];
+            mul6(d.Cm.data(), em, sm);
             const auto mode = material::failure_mode_3d(d.h, sm);
             const bool fibre = mode == material::FailureMode::fibre;
             const double lc = ctx.lc[2 * static_cast<std::size_t>(ctx.cell[e]) + (fibre ? 0 : 1)];
@@ -353,16 +362,12 @@ double solid_forces_failure(std::int32_t e0, std::int32_t e1, const std::int32_t
               // rest of the fracture energy: at least the trial elastic
               // energy, so that the energy audit holds (as the eroded energy
               // of element-deletion codes); the excess is counted apart.
-              double et[6], psi = 0;
+              double et[6], st6[6], psi = 0;
               for (int i = 0; i < 6; ++i)
                 et[i] = em[i] - st.eps_p[6 * p + i];
+              mul6(d.Cm.data(), et, st6);
               for (int i = 0; i < 6; ++i)
-              {
-                double si = 0;
-                for (int j = 0; j < 6; ++j)
-                  si += d.Cm[6 * i + j] * et[j];
-                psi += 0.5 * si * et[i];
-              }
+                psi += 0.5 * st6[i] * et[i];
               if (psi > diss)
               {
                 ctx.released += w * (psi - diss);
@@ -374,13 +379,7 @@ double solid_forces_failure(std::int32_t e0, std::int32_t e1, const std::int32_t
             if (r.failed)
               st.failed[p] = 1;
             ctx.dissipation += w * diss;
-            for (int i = 0; i < 6; ++i)
-            {
-              double sg = 0;
-              for (int j = 0; j < 6; ++j)
-                sg += d.T[6 * j + i] * sm[j];
-              S[i] = sg;
-            }
+            mul6t(d.T, sm, S);
             double ee = 0;
             for (int i = 0; i < 6; ++i)
               ee += sm[i] * (em[i] - ps.eps_p[i]);

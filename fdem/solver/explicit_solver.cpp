@@ -478,6 +478,17 @@ double ExplicitSolver::nodal_kinetic_energy() const
   return k;
 }
 
+void ExplicitSolver::count_batch(const mesh::TopologyChange& change)
+{
+  crack_stats_.batches += 1;
+  crack_stats_.cracks += static_cast<long>(change.cracked.size());
+  crack_stats_.splits += change.splits;
+  crack_stats_.along_edges += change.along_edges;
+  crack_stats_.refused += change.refused;
+  crack_stats_.separated_nodes += change.separated_nodes;
+  crack_stats_.detached += change.detached;
+}
+
 void ExplicitSolver::count_fragments()
 {
   const auto nn = static_cast<std::int32_t>(x_.size() / dim_);
@@ -494,8 +505,14 @@ void ExplicitSolver::form_cracks_3d()
     if (std::find(f.begin(), f.end(), std::uint8_t{1}) == f.end())
       return;
   }
+  // Per-cell scratch kept between steps: once a crack has a failed tip
+  // this runs every step.
   const auto nc = static_cast<std::size_t>(section_.size());
-  std::vector<double> soft(nc), failed(nc), mode(nc);
+  auto& soft = cell_scratch_[0];
+  auto& failed = cell_scratch_[1];
+  auto& mode = cell_scratch_[2];
+  for (auto* v : {&soft, &failed, &mode})
+    v->resize(nc);
   solids_.cell_failure(soft, failed, mode);
   const auto& st = solids_.failure_state();
   std::vector<mesh::CrackRequest> requests;
@@ -585,12 +602,7 @@ void ExplicitSolver::apply_cracks_3d(const std::vector<mesh::CrackRequest>& requ
       crack_group_[r.cell] = next_crack_group_++;
   for (std::int32_t c = change.num_old_cells; c < nc; ++c)
     crack_group_[c] = crack_group_[change.cell_parent[c]];
-  crack_stats_.batches += 1;
-  crack_stats_.cracks += static_cast<long>(change.cracked.size());
-  crack_stats_.splits += change.splits;
-  crack_stats_.along_edges += change.along_edges;
-  crack_stats_.refused += change.refused;
-  crack_stats_.separated_nodes += change.separated_nodes;
+  count_batch(change);
   apply_topology_change(change);
   if (change.num_old_cells == nc)
     solids_.inherit_failure_state(old_state);
@@ -843,13 +855,7 @@ void ExplicitSolver::apply_cracks(const std::vector<mesh::CrackRequest>& split,
   for (std::int32_t c = 0; c < nc; ++c)
     if (requested[c] && group_of_old[c] < 0)
       group_of_old[c] = next_crack_group_++;
-  crack_stats_.batches += 1;
-  crack_stats_.cracks += static_cast<long>(change.cracked.size());
-  crack_stats_.splits += change.splits;
-  crack_stats_.along_edges += change.along_edges;
-  crack_stats_.refused += change.refused;
-  crack_stats_.separated_nodes += change.separated_nodes;
-  crack_stats_.detached += change.detached;
+  count_batch(change);
 
   const std::size_t ncell = change.cell_parent.size();
   crack_group_.resize(ncell);

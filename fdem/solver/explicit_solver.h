@@ -189,6 +189,8 @@ private:
   /// The crack method of the 3D model's failing parts (one per model).
   mesh::CrackMethod crack_method_3d() const;
   void count_fragments();
+  /// Add a batch's counts to crack_stats_.
+  void count_batch(const mesh::TopologyChange& change);
   void apply_cracks(const std::vector<mesh::CrackRequest>& split,
                     const std::vector<mesh::CrackRequest>& separate);
   /// Carry the state over a change made by mesh::form_cracks (x_, cells_
@@ -230,6 +232,8 @@ private:
   // (pieces of one failed element share it; -1: none), fragments.
   bool forms_cracks_ = false;
   std::vector<std::uint8_t> crack_edges_;
+  /// 3D: per-cell softening, failed and mode, reused by form_cracks_3d.
+  std::array<std::vector<double>, 3> cell_scratch_;
   /// 3D, per node: separated by a crack (it has copies, or is one).
   std::vector<std::uint8_t> node_separated_;
   std::vector<std::int32_t> crack_group_;
