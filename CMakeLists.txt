@@ -23,6 +23,7 @@ option(FDEM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 set(FDEM_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/fdem/data)
 
 add_subdirectory(fdem)
+add_subdirectory(screen)
 if(FDEM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -10,6 +10,7 @@ cd "$(dirname "$0")/.."
 packages=(
   build-essential cmake ninja-build pkg-config
   libgmsh-dev gmsh
+  libdolfinx-dev python3-dolfinx python3-ffcx petsc-dev libopenblas0-pthread openmpi-bin
   libhdf5-openmpi-dev hdf5-tools
   libeigen3-dev libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libfmt-dev
   libgtest-dev libbenchmark-dev

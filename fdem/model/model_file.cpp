@@ -71,19 +71,6 @@ std::int32_t function_ref(const TableReader& t, const std::map<std::string, std:
   t.fail("function", "must name a table of [functions]");
 }
 
-TimeFunction parse_function(const TableReader& t, const std::string& name)
-{
-  auto times = t.numbers("t");
-  auto values = t.numbers("f");
-  if (times.size() != values.size())
-    t.fail("f", fmt::format("must have as many entries as t ({})", times.size()));
-  for (std::size_t i = 1; i < times.size(); ++i)
-    if (!(times[i] > times[i - 1]))
-      t.fail("t", "times must be strictly increasing");
-  t.finish();
-  return TimeFunction(name, std::move(times), std::move(values));
-}
-
 const mesh::PhysicalGroup& group_ref(const TableReader& t, const Model& model,
                                      std::string_view key = "group")
 {
@@ -212,7 +199,7 @@ Model read_model(const std::filesystem::path& path)
     for (const auto& name : fns->keys())
     {
       named[name] = static_cast<std::int32_t>(model.functions.size());
-      model.functions.push_back(parse_function(fns->table(name), name));
+      model.functions.push_back(parse_time_function(fns->table(name), name));
     }
 
   // Parts: sections and bodies. Bodies are separated (their own nodes) and

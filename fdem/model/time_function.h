@@ -1,6 +1,8 @@
 #pragma once
 /// Piecewise-linear time functions (load and boundary-condition histories).
 
+#include "io/toml_reader.h"
+
 #include <string>
 #include <vector>
 
@@ -25,5 +27,9 @@ private:
   std::string name_ = "constant";
   std::vector<double> t_, f_;
 };
+
+/// A function table {t = [...], f = [...]} (docs/model-file.md): as many
+/// values as times, times strictly increasing.
+TimeFunction parse_time_function(const io::TableReader& t, const std::string& name);
 
 } // namespace fdem::model

@@ -1,0 +1,429 @@
+#include "case_file.h"
+
+#include "core/error.h"
+#include "io/toml_reader.h"
+#include "material/hoffman.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+namespace fdem::screen
+{
+namespace
+{
+using io::TableReader;
+
+std::string known_names(const material::MaterialLibrary& lib)
+{
+  std::string s;
+  for (const auto& [name, m] : lib)
+    s += (s.empty() ? "" : ", ") + name;
+  return s;
+}
+
+Measure parse_measure(const TableReader& t, const std::string& s)
+{
+  if (s == "hoffman")
+    return Measure::hoffman;
+  if (s == "chang_springer")
+    return Measure::chang_springer;
+  if (s == "von_mises")
+    return Measure::von_mises;
+  t.fail("measures",
+         fmt::format("unknown measure '{}' (known: hoffman, chang_springer, von_mises)", s));
+}
+
+void read_layup(const TableReader& t, const material::MaterialLibrary& lib, Case& c)
+{
+  const std::string fallback = t.string("material", "");
+  auto check_material = [&](const TableReader& r, std::string_view key, const std::string& name)
+  {
+    if (name.empty())
+      r.fail(key, "no material: give layup.material or one per ply");
+    if (!lib.count(name))
+      r.fail(key, fmt::format("unknown material '{}' (known: {})", name, known_names(lib)));
+  };
+  auto plies = t.tables("plies");
+  if (!plies.empty())
+  {
+    if (t.has("angles") || t.has("thickness"))
+      t.fail(t.has("angles") ? "angles" : "thickness",
+             "give either [[layup.plies]] or angles + thickness, not both");
+    for (auto& p : plies)
+    {
+      Ply ply;
+      ply.material = p.string("material", fallback);
+      check_material(p, "material", ply.material);
+      ply.angle = p.number("angle");
+      ply.thickness = p.positive("thickness");
+      p.finish();
+      c.plies.push_back(ply);
+    }
+  }
+  else
+  {
+    const auto angles = t.numbers("angles");
+    std::vector<double> th;
+    const toml::node* n = t.node("thickness");
+    if (!n)
+      t.fail("thickness", "required: the ply thickness in mm (a number, or one per ply)");
+    if (n->is_array())
+    {
+      th = t.numbers("thickness", angles.size());
+    }
+    else
+    {
+      th.assign(angles.size(), t.number("thickness"));
+    }
+    for (std::size_t i = 0; i < th.size(); ++i)
+      if (!(th[i] > 0) || !std::isfinite(th[i]))
+        t.fail("thickness", fmt::format("ply {} has thickness {}: every ply must be thicker than 0",
+                                        i + 1, th[i]));
+    check_material(t, "material", fallback);
+    for (std::size_t i = 0; i < angles.size(); ++i)
+      c.plies.push_back(Ply{fallback, angles[i], th[i], 0, 0});
+  }
+  t.finish();
+  double z = 0;
+  for (auto& p : c.plies)
+  {
+    p.z0 = z;
+    z += p.thickness;
+    p.z1 = z;
+  }
+  c.thickness = z;
+}
+
+Support read_support(const TableReader& t, Structure s)
+{
+  Support sp;
+  sp.face = t.string("face");
+  const bool beam = s == Structure::beam;
+  const std::vector<std::string> faces =
+      beam ? std::vector<std::string>{"x0", "x1", "z0", "z1"}
+           : std::vector<std::string>{"x0", "x1", "y0", "y1", "z0", "z1"};
+  if (std::find(faces.begin(), faces.end(), sp.face) == faces.end())
+    t.fail("face", beam ? "a beam's faces are x0, x1 (its ends), z0, z1 (bottom, top)"
+                        : "a plate's faces are x0, x1, y0, y1, z0, z1");
+  const int normal = sp.face[0] - 'x'; // 0, 1, 2
+  sp.type = t.string("type");
+  if (sp.type == "clamped")
+    sp.fixed = {true, true, true};
+  else if (sp.type == "symmetry")
+    sp.fixed[static_cast<std::size_t>(normal)] = true;
+  else if (sp.type == "simply_supported")
+  {
+    if (normal == 2)
+      t.fail("type", "simply_supported is for the edge faces (x0, x1, y0, y1)");
+    // w = 0 and the tangential in-plane displacement = 0 on the face: the
+    // support of the Navier solution.
+    sp.fixed[2] = true;
+    if (!beam)
+      sp.fixed[normal == 0 ? 1 : 0] = true;
+  }
+  else if (sp.type == "fixed")
+  {
+    for (const auto& comp : t.strings("components"))
+    {
+      if (comp != "x" && comp != "y" && comp != "z")
+        t.fail("components", fmt::format("unknown component '{}' (x, y, z)", comp));
+      if (beam && comp == "y")
+        t.fail("components", "a beam has components x and z");
+      sp.fixed[static_cast<std::size_t>(comp[0] - 'x')] = true;
+    }
+  }
+  else
+    t.fail("type", "unknown support (clamped, symmetry, simply_supported, fixed)");
+  t.finish();
+  return sp;
+}
+
+} // namespace
+
+std::string to_string(Measure m)
+{
+  switch (m)
+  {
+  case Measure::hoffman:
+    return "hoffman";
+  case Measure::chang_springer:
+    return "chang_springer";
+  case Measure::von_mises:
+    return "von_mises";
+  }
+  return "?";
+}
+
+bool Load::contains(double a, double b, bool beam) const
+{
+  if (whole_face())
+    return true;
+  if (radius > 0)
+    return beam ? std::abs(a - center[0]) <= radius
+                : std::hypot(a - center[0], b - center[1]) <= radius;
+  return std::abs(a - center[0]) <= half_size[0] &&
+         (beam || std::abs(b - center[1]) <= half_size[1]);
+}
+
+std::array<double, 3> Case::peak_force(const Load& l) const
+{
+  double peak = 0;
+  const auto& f = l.history.values();
+  if (f.empty())
+    peak = 1.0;
+  for (double v : f)
+    peak = std::max(peak, std::abs(v));
+  return {l.force[0] * peak, l.force[1] * peak, l.force[2] * peak};
+}
+
+const PlasticityOf* Case::plasticity_of(const std::string& material) const
+{
+  for (const auto& p : plasticity)
+    if (p.material == material)
+      return &p;
+  return nullptr;
+}
+
+Case read_case(const std::filesystem::path& file)
+{
+  const std::string fname = file.string();
+  const toml::table root = io::parse_toml_file(fname);
+  const TableReader top(root, fname, "");
+  Case c;
+  c.file = file;
+  c.title = top.string("title", "");
+  auto resolve = [&](const std::string& p)
+  {
+    std::filesystem::path q(p);
+    return q.is_absolute() ? q : file.parent_path() / q;
+  };
+
+  // Materials: the bundled library (or the case's), then the case's own.
+  material::MaterialLibrary lib = material::read_material_library(
+      top.has("material_library") ? resolve(top.string("material_library"))
+                                  : material::default_library_path());
+  if (auto mats = top.optional_table("materials"))
+    for (const auto& name : mats->keys())
+      lib[name] = material::parse_material(mats->table(name), name);
+
+  // Structure
+  const auto st = top.table("structure");
+  const std::string type = st.string("type");
+  if (type == "plate")
+    c.structure = Structure::plate;
+  else if (type == "beam")
+    c.structure = Structure::beam;
+  else
+    st.fail("type", "unknown structure (plate: a 3D solid; beam: a 2D plane-stress section)");
+  c.length = st.positive("length");
+  c.width = st.positive("width");
+  st.finish();
+
+  read_layup(top.table("layup"), lib, c);
+  for (const auto& p : c.plies)
+    c.materials[p.material] = lib.at(p.material);
+
+  for (const auto& s : top.tables("supports"))
+    c.supports.push_back(read_support(s, c.structure));
+  if (c.supports.empty())
+    top.fail_table("no [[supports]]: the structure would be free to move as a rigid body");
+
+  // Functions and loads
+  std::map<std::string, model::TimeFunction> functions;
+  if (auto fns = top.optional_table("functions"))
+    for (const auto& name : fns->keys())
+      functions[name] = model::parse_time_function(fns->table(name), name);
+  const auto loads = top.tables("loads");
+  if (loads.empty())
+    top.fail_table("no [[loads]]");
+  for (std::size_t i = 0; i < loads.size(); ++i)
+  {
+    const auto& t = loads[i];
+    Load l;
+    l.key = fmt::format("loads[{}]", i);
+    const bool beam = c.structure == Structure::beam;
+    l.face = t.string("face", "z1");
+    {
+      const std::vector<std::string> faces =
+          beam ? std::vector<std::string>{"x0", "x1", "z0", "z1"}
+               : std::vector<std::string>{"x0", "x1", "y0", "y1", "z0", "z1"};
+      if (std::find(faces.begin(), faces.end(), l.face) == faces.end())
+        t.fail("face", beam ? "a beam's faces are x0, x1, z0, z1"
+                            : "a plate's faces are x0, x1, y0, y1, z0, z1");
+    }
+    // The face's extent in its own coordinates.
+    const int normal = l.face[0] - 'x';
+    const double ext[3] = {c.length, beam ? 0.0 : c.width, c.thickness};
+    int axes[2] = {0, 1};
+    if (beam)
+      axes[0] = normal == 0 ? 2 : 0;
+    else
+    {
+      int k = 0;
+      for (int a = 0; a < 3; ++a)
+        if (a != normal)
+          axes[k++] = a;
+    }
+    const int ncoord = beam ? 1 : 2;
+    if (t.has("radius") && t.has("half_size"))
+      t.fail("radius", "give the patch as radius (a circle) or half_size (a rectangle), not both");
+    if (t.has("radius") || t.has("half_size"))
+    {
+      const auto ctr = t.numbers("center");
+      if (ctr.size() != static_cast<std::size_t>(ncoord))
+        t.fail("center", fmt::format("needs {} coordinate(s) on face {}", ncoord, l.face));
+      l.center = {ctr[0], ncoord == 2 ? ctr[1] : 0.0};
+      if (t.has("radius"))
+        l.radius = t.positive("radius");
+      else
+      {
+        const auto hs = t.numbers("half_size", static_cast<std::size_t>(ncoord));
+        for (double v : hs)
+          if (!(v > 0) || !std::isfinite(v))
+            t.fail("half_size", "every half size must be > 0");
+        l.half_size = {hs[0], ncoord == 2 ? hs[1] : 1.0};
+      }
+      // The patch must meet the face.
+      const double qa = std::clamp(l.center[0], 0.0, ext[axes[0]]);
+      const double qb = ncoord == 2 ? std::clamp(l.center[1], 0.0, ext[axes[1]]) : l.center[1];
+      const bool meets = l.contains(qa, qb, beam);
+      if (!meets)
+        t.fail("center",
+               fmt::format("the load patch lies off face {} ([0, {}]{}): it loads no boundary",
+                           l.face, ext[axes[0]],
+                           ncoord == 2 ? fmt::format(" x [0, {}]", ext[axes[1]]) : ""));
+    }
+    else if (t.has("center"))
+      t.fail("center",
+             "a center needs a radius or half_size (without them the whole face is loaded)");
+    const auto f = t.numbers("force", 3);
+    l.force = {f[0], f[1], f[2]};
+    if (f[0] == 0 && f[1] == 0 && f[2] == 0)
+      t.fail("force", "the force is zero");
+    if (beam && f[1] != 0)
+      t.fail("force", "a beam's loads lie in the x-z plane: the y component must be 0");
+    if (t.has("function"))
+    {
+      const std::string fn = t.string("function");
+      auto it = functions.find(fn);
+      if (it == functions.end())
+        t.fail("function", "no such function in [functions]");
+      l.history = it->second;
+    }
+    t.finish();
+    c.loads.push_back(l);
+  }
+
+  if (auto it = top.optional_table("interface"))
+  {
+    c.interface.normal = it->positive("normal_strength");
+    c.interface.shear = it->positive("shear_strength");
+    it->finish();
+  }
+  for (const auto& t : top.tables("plasticity"))
+  {
+    PlasticityOf p;
+    p.material = t.string("material");
+    if (!c.materials.count(p.material))
+      t.fail("material", "no ply is of this material");
+    p.yield = t.positive("yield", 0.0);
+    p.hardening = t.number("hardening", 0.0);
+    if (!(p.hardening >= 0) || !std::isfinite(p.hardening))
+      t.fail("hardening", "must be >= 0 (MPa)");
+    t.finish();
+    c.plasticity.push_back(p);
+  }
+
+  // Screening settings
+  auto& s = c.screen;
+  if (auto sc = top.optional_table("screen"))
+  {
+    if (sc->has("measures"))
+    {
+      s.measures.clear();
+      for (const auto& m : sc->strings("measures"))
+        s.measures.push_back(parse_measure(*sc, m));
+    }
+    if (sc->has("threshold"))
+    {
+      s.threshold = sc->number("threshold");
+      if (!(s.threshold > 0) || !std::isfinite(s.threshold))
+        sc->fail("threshold", "must lie in (0, inf): the index at which a cell counts as critical");
+    }
+    s.margin = sc->number("margin", 0.0);
+    if (!(s.margin >= 0) || !std::isfinite(s.margin))
+      sc->fail("margin", "must be >= 0 (mm)");
+    s.steps = static_cast<int>(sc->integer("steps", s.steps));
+    if (s.steps < 1 || s.steps > 10000)
+      sc->fail("steps", "must lie in [1, 10000]");
+    s.tolerance = sc->positive("tolerance", s.tolerance);
+    s.max_iterations = static_cast<int>(sc->integer("max_iterations", s.max_iterations));
+    if (s.max_iterations < 1)
+      sc->fail("max_iterations", "must be >= 1");
+    s.mode = sc->string("mode", s.mode);
+    if (s.mode != "static")
+      sc->fail("mode", "only 'static' (the load envelope, quasi-static) is available; the implicit "
+                       "dynamic (Newmark) mode is not built yet");
+    s.linear_solver = sc->string("linear_solver", s.linear_solver);
+    if (s.linear_solver != "direct" && s.linear_solver != "iterative")
+      sc->fail("linear_solver", "direct (MUMPS LU) or iterative (CG + GAMG)");
+    s.plasticity = sc->boolean("plasticity", s.plasticity);
+    if (auto m = sc->optional_table("mesh"))
+    {
+      s.cell_size = m->positive("size", s.cell_size);
+      s.cells_per_ply = static_cast<int>(m->integer("cells_per_ply", s.cells_per_ply));
+      if (s.cells_per_ply < 1 || s.cells_per_ply > 64)
+        m->fail("cells_per_ply", "must lie in [1, 64]");
+      const bool beam = c.structure == Structure::beam;
+      s.cell = m->string("cell", beam ? "quad" : "hex");
+      if (beam ? (s.cell != "quad" && s.cell != "tri") : (s.cell != "hex" && s.cell != "tet"))
+        m->fail("cell",
+                beam ? "a beam is meshed with quad or tri" : "a plate is meshed with hex or tet");
+      m->finish();
+    }
+    else
+      s.cell = c.structure == Structure::beam ? "quad" : "hex";
+    sc->finish();
+  }
+  else
+    s.cell = c.structure == Structure::beam ? "quad" : "hex";
+
+  // What the measures and the plasticity need of the materials.
+  const bool wants_cs =
+      std::find(s.measures.begin(), s.measures.end(), Measure::chang_springer) != s.measures.end();
+  if (wants_cs && c.plies.size() < 2)
+    top.fail_table("the chang_springer measure needs at least two plies (it is evaluated at their "
+                   "interfaces)");
+  if (wants_cs && c.interface.normal == 0)
+    top.fail_table(
+        "the chang_springer measure needs [interface] normal_strength and shear_strength");
+  for (const auto& [name, m] : c.materials)
+  {
+    const PlasticityOf* p = c.plasticity_of(name);
+    if (m.orthotropic)
+    {
+      if (p && p->yield > 0)
+        top.fail_table(
+            fmt::format("[[plasticity]] material '{}': yield is for isotropic (von Mises) "
+                        "materials; an orthotropic ply yields on its Hoffman strengths",
+                        name));
+      if (const auto why = material::hoffman_problem(m.strength); !why.empty())
+        top.fail_table(fmt::format(
+            "material '{}': {} (the screen's Hoffman index and plasticity need its strengths)",
+            name, why));
+    }
+    else if (!p || !(p->yield > 0))
+      top.fail_table(
+          fmt::format("isotropic material '{}' needs a [[plasticity]] entry with its yield stress "
+                      "(the von Mises yield surface and index)",
+                      name));
+  }
+  top.accept("functions");
+  top.finish();
+  return c;
+}
+
+} // namespace fdem::screen
