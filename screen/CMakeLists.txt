@@ -59,7 +59,7 @@ add_library(fdem_screen
 add_library(fdem::screen ALIAS fdem_screen)
 target_link_libraries(fdem_screen
   PUBLIC fdem::screen_core dolfinx
-  PRIVATE fdem_screen_forms nlohmann_json::nlohmann_json)
+  PRIVATE fdem_screen_forms nlohmann_json::nlohmann_json gmsh::gmsh)
 target_link_libraries(fdem_screen PRIVATE fdem::options)
 
 add_executable(fdem_screen_cli app/main.cpp)

@@ -62,13 +62,13 @@ int run(int argc, char** argv)
     if (case_file.empty())
     {
       if (rank == 0)
-        std::fprintf(stderr, "fdem-screen: no case file given (fdem-screen CASE.toml --out DIR)\n");
+        std::fprintf(stderr, "error: no case file given (fdem-screen CASE.toml --out DIR)\n");
       return 2;
     }
     if (out_dir.empty())
     {
       if (rank == 0)
-        std::fprintf(stderr, "fdem-screen: --out DIR is required\n");
+        std::fprintf(stderr, "error: --out DIR is required\n");
       return 2;
     }
     const auto c = fdem::screen::read_case(case_file);
@@ -83,13 +83,13 @@ int run(int argc, char** argv)
   catch (const fdem::InputError& e)
   {
     if (rank == 0)
-      std::fprintf(stderr, "fdem-screen: %s\n", e.what());
+      std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
   }
   catch (const std::exception& e)
   {
     if (rank == 0)
-      std::fprintf(stderr, "fdem-screen: %s\n", e.what());
+      std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
   }
 }

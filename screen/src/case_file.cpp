@@ -220,6 +220,20 @@ Case read_case(const std::filesystem::path& file)
     st.fail("type", "unknown structure (plate: a 3D solid; beam: a 2D plane-stress section)");
   c.length = st.positive("length");
   c.width = st.positive("width");
+  if (auto hole = st.optional_table("hole"))
+  {
+    if (c.structure != Structure::plate)
+      st.fail("hole", "a hole is for plates (the 3D solid)");
+    const auto ctr = hole->numbers("center", 2);
+    c.hole_center = {ctr[0], ctr[1]};
+    c.hole_radius = hole->positive("radius");
+    const double px = std::clamp(ctr[0], 0.0, c.length), py = std::clamp(ctr[1], 0.0, c.width);
+    if (std::hypot(px - ctr[0], py - ctr[1]) >= c.hole_radius)
+      hole->fail("center", "the hole lies off the plate");
+    if (c.hole_radius >= 0.5 * std::max(c.length, c.width) && ctr[0] > 0 && ctr[1] > 0)
+      hole->fail("radius", "the hole takes the whole plate");
+    hole->finish();
+  }
   st.finish();
 
   read_layup(top.table("layup"), lib, c);
@@ -378,18 +392,27 @@ Case read_case(const std::filesystem::path& file)
       if (s.cells_per_ply < 1 || s.cells_per_ply > 64)
         m->fail("cells_per_ply", "must lie in [1, 64]");
       const bool beam = c.structure == Structure::beam;
-      s.cell = m->string("cell", beam ? "quad" : "hex");
+      s.cell = m->string("cell", beam ? "quad" : (c.hole_radius > 0 ? "tet" : "hex"));
+      if (c.hole_radius > 0 && s.cell != "tet")
+        m->fail("cell", "a plate with a hole is meshed with tetrahedra (cell = \"tet\")");
+      s.hole_size = m->positive("hole_size", 0.25 * s.cell_size);
       if (beam ? (s.cell != "quad" && s.cell != "tri") : (s.cell != "hex" && s.cell != "tet"))
         m->fail("cell",
                 beam ? "a beam is meshed with quad or tri" : "a plate is meshed with hex or tet");
       m->finish();
     }
     else
-      s.cell = c.structure == Structure::beam ? "quad" : "hex";
+    {
+      s.cell = c.structure == Structure::beam ? "quad" : (c.hole_radius > 0 ? "tet" : "hex");
+      s.hole_size = 0.25 * s.cell_size;
+    }
     sc->finish();
   }
   else
-    s.cell = c.structure == Structure::beam ? "quad" : "hex";
+  {
+    s.cell = c.structure == Structure::beam ? "quad" : (c.hole_radius > 0 ? "tet" : "hex");
+    s.hole_size = 0.25 * s.cell_size;
+  }
 
   // What the measures and the plasticity need of the materials.
   const bool wants_cs =

@@ -101,6 +101,7 @@ struct ScreenSettings
   double cell_size = 2.0;   ///< in-plane cell size, mm
   int cells_per_ply = 1;    ///< cells through each ply's thickness
   std::string cell = "hex"; ///< hex | tet (3D); quad | tri (2D)
+  double hole_size = 0;     ///< cell size at a hole's edge (0: a quarter of cell_size)
   // solver
   int steps = 4;           ///< load increments up to the envelope
   double tolerance = 1e-8; ///< Newton: |F| relative to the external force
@@ -116,7 +117,12 @@ struct Case
   std::string title;
   Structure structure = Structure::plate;
   double length = 0, width = 0, thickness = 0; ///< L, W and H = sum of plies
-  std::vector<Ply> plies;                      ///< bottom (z = 0) to top
+  /// A through-thickness circular hole of a plate (radius 0: none),
+  /// centre in (x, y); it may cut the box's edges (a quarter hole at a
+  /// corner of a symmetric model). Meshed by gmsh with tetrahedra.
+  std::array<double, 2> hole_center{};
+  double hole_radius = 0;
+  std::vector<Ply> plies; ///< bottom (z = 0) to top
   std::vector<Support> supports;
   std::vector<Load> loads;
   InterfaceStrengths interface;

@@ -7,3 +7,79 @@ if(FDEM_HAVE_SCREEN)
   fdem_add_gtest(test_screen SOURCES test_screen.cpp LABELS verification)
   target_link_libraries(test_screen PRIVATE fdem::screen)
 endif()
+
+# The fdem-screen program as a user runs it (label cli): the bundled plate
+# case with a check of its files, serial against two MPI ranks, and the
+# bad inputs of issue 6 (exit code 2 and a one-line message naming file,
+# key and value; tests/cli/expect_failure.cmake).
+if(FDEM_HAVE_SCREEN)
+  set(_screen_data ${PROJECT_SOURCE_DIR}/tests/data/screen)
+  set(_screen_out ${CMAKE_CURRENT_BINARY_DIR}/out)
+  set(_expect ${PROJECT_SOURCE_DIR}/tests/cli/expect_failure.cmake)
+  find_program(FDEM_MPIEXEC NAMES mpirun mpiexec)
+  set(_mpi_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OPENBLAS_NUM_THREADS=1")
+
+  function(fdem_screen_cli_test name code regex)
+    cmake_parse_arguments(ARG "" "CLEAN;FIXTURE;TIMEOUT" "ARGS;PREFIX" ${ARGN})
+    set(cmd "${ARG_PREFIX};$<TARGET_FILE:fdem_screen_cli>;${ARG_ARGS}")
+    if(NOT ARG_PREFIX)
+      set(cmd "$<TARGET_FILE:fdem_screen_cli>;${ARG_ARGS}")
+    endif()
+    set(extra "")
+    if(ARG_CLEAN)
+      list(APPEND extra "-DCLEAN_DIR=${ARG_CLEAN}")
+    endif()
+    add_test(NAME cli.screen_${name}
+             COMMAND ${CMAKE_COMMAND} "-DCMD=${cmd}" "-DEXPECT_CODE=${code}" "-DREGEX=${regex}" ${extra}
+                     -P ${_expect})
+    if(NOT ARG_TIMEOUT)
+      set(ARG_TIMEOUT 120)
+    endif()
+    set_tests_properties(cli.screen_${name} PROPERTIES LABELS cli TIMEOUT ${ARG_TIMEOUT}
+                         ENVIRONMENT "${_mpi_env}")
+    if(ARG_FIXTURE)
+      set_tests_properties(cli.screen_${name} PROPERTIES FIXTURES_SETUP ${ARG_FIXTURE})
+    endif()
+  endfunction()
+
+  fdem_screen_cli_test(plate_case 0 ".*"
+    ARGS ${PROJECT_SOURCE_DIR}/examples/plate_impact/case.toml --out ${_screen_out}/plate_case --quiet
+    CLEAN ${_screen_out}/plate_case FIXTURE screen_plate_case)
+  fdem_screen_cli_test(serial 0 ".*"
+    ARGS ${_screen_data}/clamped_plate.toml --out ${_screen_out}/serial --quiet
+    CLEAN ${_screen_out}/serial FIXTURE screen_serial)
+  if(FDEM_MPIEXEC)
+    fdem_screen_cli_test(mpi2 0 ".*"
+      PREFIX ${FDEM_MPIEXEC} -n 2 --bind-to none
+      ARGS ${_screen_data}/clamped_plate.toml --out ${_screen_out}/mpi2 --quiet
+      CLEAN ${_screen_out}/mpi2 FIXTURE screen_mpi2)
+  endif()
+  execute_process(COMMAND ${FDEM_TEST_PYTHON} -c "import h5py, numpy"
+                  RESULT_VARIABLE _screen_py_ok OUTPUT_QUIET ERROR_QUIET)
+  if(_screen_py_ok EQUAL 0)
+    add_test(NAME cli.screen_plate_case_outputs
+             COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_screen_outputs.py ${_screen_out}/plate_case 5)
+    set_tests_properties(cli.screen_plate_case_outputs PROPERTIES LABELS cli FIXTURES_REQUIRED screen_plate_case)
+    add_test(NAME cli.screen_serial_outputs
+             COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_screen_outputs.py ${_screen_out}/serial 3)
+    set_tests_properties(cli.screen_serial_outputs PROPERTIES LABELS cli FIXTURES_REQUIRED screen_serial)
+    if(FDEM_MPIEXEC)
+      add_test(NAME cli.screen_mpi2_outputs
+               COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_screen_outputs.py ${_screen_out}/mpi2 3)
+      set_tests_properties(cli.screen_mpi2_outputs PROPERTIES LABELS cli FIXTURES_REQUIRED screen_mpi2)
+      add_test(NAME cli.screen_mpi2_same_marked_set
+               COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/compare_regions.py
+                       ${_screen_out}/serial/region.json ${_screen_out}/mpi2/region.json)
+      set_tests_properties(cli.screen_mpi2_same_marked_set PROPERTIES LABELS cli
+                           FIXTURES_REQUIRED "screen_serial;screen_mpi2")
+    endif()
+  endif()
+  fdem_screen_cli_test(unknown_material 2 "bad_material[.]toml:9:12: layup[.]material = 'T900/unknown': unknown material"
+    ARGS ${_screen_data}/bad_material.toml --out ${_screen_out}/bad)
+  fdem_screen_cli_test(zero_thickness_ply 2 "bad_ply[.]toml:11:13: layup[.]thickness = .*ply 2 has thickness 0"
+    ARGS ${_screen_data}/bad_ply.toml --out ${_screen_out}/bad)
+  fdem_screen_cli_test(threshold_out_of_range 2 "bad_threshold[.]toml:33:13: screen[.]threshold = -0[.]4: must lie in [(]0, inf[)]"
+    ARGS ${_screen_data}/bad_threshold.toml --out ${_screen_out}/bad)
+  fdem_screen_cli_test(load_on_no_boundary 2 "bad_load[.]toml:25:10: loads[[]0[]][.]center = [[]60, 20[]]: .*loads no boundary"
+    ARGS ${_screen_data}/bad_load.toml --out ${_screen_out}/bad)
+endif()

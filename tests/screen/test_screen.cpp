@@ -429,6 +429,65 @@ TEST(ScreenMarking, ThresholdAndMargin)
   EXPECT_GT(r0.plies.size(), 0u);
 }
 
+namespace
+{
+std::string hole_case(double threshold)
+{
+  return R"(
+title = "plate with a hole in tension, quarter"
+[structure]
+type = "plate"
+length = 100.0
+width = 50.0
+hole = { center = [0.0, 0.0], radius = 5.0 }
+[layup]
+material = "aluminium"
+angles = [0]
+thickness = 2.0
+[[plasticity]]
+material = "aluminium"
+yield = 300.0
+[[supports]]
+face = "x0"
+type = "symmetry"
+[[supports]]
+face = "y0"
+type = "symmetry"
+[[loads]]
+face = "x1"
+force = [10000.0, 0.0, 0.0]
+[screen]
+measures = ["von_mises"]
+plasticity = false
+steps = 1
+threshold = )" +
+         std::to_string(threshold) + "\n[screen.mesh]\nsize = 5.0\nhole_size = 0.5\n";
+}
+} // namespace
+
+// Kirsch: a quarter of a 200 x 100 x 2 mm aluminium plate with a 10 mm
+// hole (d / W = 0.1) under a 100 MPa remote tension. The stress
+// concentration at the hole's edge, on the section across the load, is
+// 3 for an infinite plate and 3.03 for this width (Howland; Heywood's
+// K_net = 2 + (1 - d/W)^3 over the net section). The peak von Mises
+// index (at the quadrature points, 0.5 mm tetrahedra at the edge) must
+// give it within 5% and sit at the edge (within two edge cells) on that
+// section; the first cells marked as the threshold falls are there.
+TEST(ScreenMarking, PlateWithAHoleMarksTheHoleEdgeFirst)
+{
+  const auto r = run(case_from("hole", hole_case(1.0)));
+  const double scf = r.peak_von_mises * 300.0 / 100.0;
+  std::printf("Kirsch: SCF %.4f (Howland 3.03, infinite plate 3)\n", scf);
+  EXPECT_NEAR(scf, 3.03, 0.05 * 3.03);
+  const auto& w = r.plies[0].where;
+  EXPECT_NEAR(std::hypot(w[0], w[1]), 5.0, 1.0) << w[0] << ", " << w[1];
+  EXPECT_LT(w[0], 1.0);
+  const auto first = run(case_from("hole2", hole_case(0.9 * r.peak_von_mises)));
+  ASSERT_GT(first.cells_marked, 0);
+  for (const auto& p : first.plies[0].cells)
+    EXPECT_LT(std::hypot(p.x, p.y), 5.0 + 1.0) << p.x << ", " << p.y;
+}
+
 // A load patch smaller than a cell holds no facet: a clear error.
 TEST(ScreenInput, PatchWithoutFacetsIsAnError)
 {
