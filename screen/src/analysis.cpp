@@ -51,6 +51,8 @@ struct FormSet
   ufcx_function_space* (*residual_space)(const char*);
   ufcx_function_space* (*jacobian_space)(const char*);
   ufcx_expression* strain;
+  ufcx_form* mass;
+  ufcx_function_space* (*mass_space)(const char*);
 };
 
 FormSet forms_for(const std::string& cell)
@@ -61,27 +63,35 @@ FormSet forms_for(const std::string& cell)
             form_screen_hexahedron_external_work,
             functionspace_form_screen_hexahedron_residual,
             functionspace_form_screen_hexahedron_jacobian,
-            expression_screen_hexahedron_strain};
+            expression_screen_hexahedron_strain,
+            form_screen_hexahedron_mass,
+            functionspace_form_screen_hexahedron_mass};
   if (cell == "tet")
     return {form_screen_tetrahedron_residual,
             form_screen_tetrahedron_jacobian,
             form_screen_tetrahedron_external_work,
             functionspace_form_screen_tetrahedron_residual,
             functionspace_form_screen_tetrahedron_jacobian,
-            expression_screen_tetrahedron_strain};
+            expression_screen_tetrahedron_strain,
+            form_screen_tetrahedron_mass,
+            functionspace_form_screen_tetrahedron_mass};
   if (cell == "quad")
     return {form_screen_quadrilateral_residual,
             form_screen_quadrilateral_jacobian,
             form_screen_quadrilateral_external_work,
             functionspace_form_screen_quadrilateral_residual,
             functionspace_form_screen_quadrilateral_jacobian,
-            expression_screen_quadrilateral_strain};
+            expression_screen_quadrilateral_strain,
+            form_screen_quadrilateral_mass,
+            functionspace_form_screen_quadrilateral_mass};
   return {form_screen_triangle_residual,
           form_screen_triangle_jacobian,
           form_screen_triangle_external_work,
           functionspace_form_screen_triangle_residual,
           functionspace_form_screen_triangle_jacobian,
-          expression_screen_triangle_strain};
+          expression_screen_triangle_strain,
+          form_screen_triangle_mass,
+          functionspace_form_screen_triangle_mass};
 }
 
 double allreduce_sum(MPI_Comm comm, double v)
@@ -368,10 +378,21 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
     }
   }
 
-  // Loads: the facets of each patch, tagged 1, and the traction per cell.
+  // Loads: each force is spread uniformly over its patch. A facet of the
+  // face takes the share of the force that its overlap with the patch has
+  // of the patch's (meshed) area, uniformly over the facet: the resultant
+  // is exact on any mesh, and a patch smaller than a cell loads the cells
+  // it touches. The overlap is sampled on a 16 x 16 grid of each facet
+  // (64 points on a beam's edges). Facets are tagged 1; the traction lives
+  // in the cell behind each facet.
   std::vector<std::int32_t> load_facets;
-  std::vector<int> cell_load(static_cast<std::size_t>(ncells), -1);
-  std::vector<std::array<double, 3>> load_traction(c.loads.size());
+  // Per load, per cell: the traction of the load's force (unscaled: the
+  // history's factor multiplies it).
+  std::vector<std::vector<std::array<double, 3>>> cell_traction(
+      c.loads.size(),
+      std::vector<std::array<double, 3>>(static_cast<std::size_t>(ncells), {0.0, 0.0, 0.0}));
+  std::vector<std::int32_t> cell_facet(static_cast<std::size_t>(ncells), -1);
+  std::array<double, 3> applied{0, 0, 0};
   {
     const auto f2c = mesh->topology().connectivity(fdim, tdim);
     const std::int32_t nfacets_owned = mesh->topology().index_map(fdim)->size_local();
@@ -393,71 +414,145 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
         ax0 = axes[0];
         ax1 = axes[1];
       }
-      auto facets = face_facets(*mesh, axis, value, tol,
-                                [&](double x0, double x1, double x2)
-                                {
-                                  const double X[3] = {x0, x1, x2};
-                                  return l.contains(X[ax0], beam ? 0.0 : X[ax1], beam);
-                                });
+      const auto facets = face_facets(*mesh, axis, value, tol);
       const auto geo = dm::entities_to_geometry(*mesh, fdim, facets, false);
-      double area = 0;
       const std::size_t nper = facets.empty() ? 0 : geo.size() / facets.size();
+      std::vector<double> share(facets.size(), 0.0), farea(facets.size(), 0.0);
+      double A = 0;
       for (std::size_t k = 0; k < facets.size(); ++k)
       {
         if (facets[k] >= nfacets_owned)
           continue;
-        area += facet_measure(xg, std::span<const std::int32_t>(geo.data() + k * nper, nper),
-                              cell_type);
+        const std::span<const std::int32_t> nodes(geo.data() + k * nper, nper);
+        auto X = [&](std::size_t n, int d)
+        { return xg[3 * static_cast<std::size_t>(nodes[n]) + static_cast<std::size_t>(d)]; };
+        farea[k] = facet_measure(xg, nodes, cell_type) * (beam ? c.width : 1.0);
+        int inside = 0, total = 0;
+        if (beam)
+        {
+          for (int i = 0; i < 64; ++i, ++total)
+          {
+            const double t = (i + 0.5) / 64;
+            inside += l.contains((1 - t) * X(0, ax0) + t * X(1, ax0), 0.0, true) ? 1 : 0;
+          }
+        }
+        else
+        {
+          const bool quad = cell_type == dm::CellType::hexahedron;
+          for (int i = 0; i < 16; ++i)
+            for (int j = 0; j < 16; ++j)
+            {
+              const double su = (i + 0.5) / 16, sv = (j + 0.5) / 16;
+              double w[4];
+              if (quad) // bilinear, dolfinx order 0 1 / 2 3
+              {
+                w[0] = (1 - su) * (1 - sv);
+                w[1] = su * (1 - sv);
+                w[2] = (1 - su) * sv;
+                w[3] = su * sv;
+              }
+              else // the lower triangle of the unit square, mirrored
+              {
+                double uu = su, vv = sv;
+                if (uu + vv > 1)
+                {
+                  uu = 1 - uu;
+                  vv = 1 - vv;
+                }
+                w[0] = 1 - uu - vv;
+                w[1] = uu;
+                w[2] = vv;
+                w[3] = 0;
+              }
+              double pa = 0, pb = 0;
+              for (std::size_t n = 0; n < (quad ? 4u : 3u); ++n)
+              {
+                pa += w[n] * X(n, ax0);
+                pb += w[n] * X(n, ax1);
+              }
+              inside += l.contains(pa, pb, false) ? 1 : 0;
+              ++total;
+            }
+        }
+        share[k] = farea[k] * inside / total;
+        A += share[k];
       }
-      area = allreduce_sum(comm, area);
-      if (!(area > 0))
-        throw InputError(fmt::format(
-            "{}: {}: the load patch on face {} holds no whole boundary facet of the mesh "
-            "(cell size {:.3g} mm): it loads no boundary; enlarge the patch or refine the mesh",
-            c.file.string(), l.key, l.face, lm.cell_size));
-      if (beam)
-        area *= c.width;
-      const auto F = c.peak_force(l);
-      for (int d = 0; d < 3; ++d)
-        load_traction[li][static_cast<std::size_t>(d)] = F[static_cast<std::size_t>(d)] / area;
-      for (auto f : facets)
+      A = allreduce_sum(comm, A);
+      if (!(A > 0))
+        throw InputError(
+            fmt::format("{}: {}: the load patch covers no part of face {}'s mesh: it loads no "
+                        "boundary",
+                        c.file.string(), l.key, l.face));
+      const auto F = l.force;
+      const auto Fpeak = c.peak_force(l);
+      for (std::size_t k = 0; k < facets.size(); ++k)
       {
-        const auto cells = f2c->links(f);
-        const auto ci = static_cast<std::size_t>(cells[0]);
-        if (cells[0] >= ncells)
+        if (share[k] <= 0)
           continue;
-        if (cell_load[ci] >= 0 && cell_load[ci] != static_cast<int>(li))
-          throw InputError(fmt::format(
-              "{}: {} and loads[{}] load the same cell (near x = {:.4g}, y = {:.4g}): the "
-              "screen takes one load per boundary cell; separate the patches",
-              c.file.string(), l.key, cell_load[ci], cmid[ci][0], cmid[ci][1]));
-        cell_load[ci] = static_cast<int>(li);
+        const std::int32_t f = facets[k];
+        const auto ci = static_cast<std::size_t>(f2c->links(f)[0]);
+        if (cell_facet[ci] >= 0 && cell_facet[ci] != f)
+          throw InputError(
+              fmt::format("{}: {} loads two faces of one cell (near x = {:.4g}, y = {:.4g}): the "
+                          "screen's traction lives in the cell behind a facet; move the patch off "
+                          "the corner",
+                          c.file.string(), l.key, cmid[ci][0], cmid[ci][1]));
+        cell_facet[ci] = f;
+        for (int d = 0; d < 3; ++d)
+        {
+          const double t = F[static_cast<std::size_t>(d)] * share[k] / (A * farea[k]);
+          cell_traction[li][ci][static_cast<std::size_t>(d)] += t;
+          applied[static_cast<std::size_t>(d)] += Fpeak[static_cast<std::size_t>(d)] * share[k] / A;
+        }
         load_facets.push_back(f);
       }
     }
   }
+  for (auto& v : applied)
+    v = allreduce_sum(comm, v);
   std::sort(load_facets.begin(), load_facets.end());
   load_facets.erase(std::unique(load_facets.begin(), load_facets.end()), load_facets.end());
   auto facet_tags = std::make_shared<dm::MeshTags<std::int32_t>>(
       mesh, fdim, std::vector<std::int32_t>(load_facets),
       std::vector<std::int32_t>(load_facets.size(), 1));
-  auto set_traction = [&](double factor)
+  // The traction field for a factor per load.
+  auto set_traction = [&](const std::vector<double>& factor)
   {
     auto x = traction->x()->mutable_array();
     std::fill(x.begin(), x.end(), 0.0);
     const auto& dm_t = *Td->dofmap();
     for (std::int32_t ci = 0; ci < ncells; ++ci)
     {
-      const int li = cell_load[static_cast<std::size_t>(ci)];
-      if (li < 0)
+      if (cell_facet[static_cast<std::size_t>(ci)] < 0)
         continue;
-      const auto dof = dm_t.cell_dofs(ci)[0];
-      const auto& t = load_traction[static_cast<std::size_t>(li)];
-      x[static_cast<std::size_t>(dof * gdim)] = factor * t[0];
-      x[static_cast<std::size_t>(dof * gdim + 1)] = factor * (beam ? t[2] : t[1]);
+      double t[3] = {0, 0, 0};
+      for (std::size_t li = 0; li < c.loads.size(); ++li)
+        for (int d = 0; d < 3; ++d)
+          t[d] += factor[li] *
+                  cell_traction[li][static_cast<std::size_t>(ci)][static_cast<std::size_t>(d)];
+      const auto dof =
+          static_cast<std::size_t>(dm_t.cell_dofs(ci)[0]) * static_cast<std::size_t>(gdim);
+      x[dof] = t[0];
+      x[dof + 1] = beam ? t[2] : t[1];
       if (!beam)
-        x[static_cast<std::size_t>(dof * gdim + 2)] = factor * t[2];
+        x[dof + 2] = t[2];
     }
+  };
+  // The envelope: each load at its history's largest |factor|.
+  std::vector<double> peak_factor(c.loads.size());
+  for (std::size_t li = 0; li < c.loads.size(); ++li)
+  {
+    const auto& f = c.loads[li].history.values();
+    peak_factor[li] = f.empty() ? 1.0 : 0.0;
+    for (double v : f)
+      peak_factor[li] = std::max(peak_factor[li], std::abs(v));
+  }
+  auto scaled = [&](double k)
+  {
+    std::vector<double> f(peak_factor);
+    for (auto& v : f)
+      v *= k;
+    return f;
   };
 
   // Forms and the strain expression.
@@ -626,7 +721,7 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
   };
 
   // The reference force: |F_ext| at the envelope.
-  set_traction(1.0);
+  set_traction(scaled(1.0));
   {
     auto sx = sigma->x()->mutable_array();
     std::fill(sx.begin(), sx.end(), 0.0);
@@ -698,6 +793,7 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
 
   ScreenResult res;
   res.ranks = nranks;
+  res.applied_force = applied;
   res.dofs = static_cast<std::int64_t>(imap->size_global()) * bs;
   res.cells = static_cast<std::int64_t>(mesh->topology().index_map(tdim)->size_global());
   if (talk)
@@ -725,13 +821,104 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
     u1->name = "displacement";
   }
 
-  // Load steps
-  for (int step = 1; step <= st.steps; ++step)
+  // The indices of every cell, the largest over its points, and their
+  // envelope over the steps (what the marking uses).
+  const bool want_h =
+      std::find(st.measures.begin(), st.measures.end(), Measure::hoffman) != st.measures.end();
+  const bool want_vm =
+      std::find(st.measures.begin(), st.measures.end(), Measure::von_mises) != st.measures.end();
+  const bool want_cs = std::find(st.measures.begin(), st.measures.end(), Measure::chang_springer) !=
+                       st.measures.end();
+  const std::size_t nc = static_cast<std::size_t>(ncells);
+  std::vector<double> hi(nc, 0), vmi(nc, 0), csi(nc, 0), kap(nc, 0);
+  auto envelope_indices = [&](StepRecord& rec)
   {
-    const double factor = static_cast<double>(step) / st.steps;
-    set_traction(factor);
-    StepRecord rec;
-    rec.factor = factor;
+    double pk = 0, pcs = 0, pvol = 0;
+    for (std::size_t i = 0; i < nc; ++i)
+    {
+      const PointLaw& law = laws[static_cast<std::size_t>(lm.ply_of_cell[i])];
+      double h = 0, cs = 0;
+      for (std::size_t q = 0; q < nq; ++q)
+      {
+        const double* sg = &stress[(i * nq + q) * static_cast<std::size_t>(nv)];
+        h = std::max(h, failure_index(law, sg));
+        vmi[i] = std::max(vmi[i], von_mises(nv, sg) / law.f_ref);
+        if (c.interface.normal > 0)
+          cs = std::max(cs, chang_springer_index(nv, sg, c.interface.normal, c.interface.shear));
+        kap[i] = std::max(kap[i], state[i * nq + q].kappa);
+      }
+      hi[i] = std::max(hi[i], h);
+      csi[i] = std::max(csi[i], cs);
+      pk = std::max(pk, h);
+      pcs = std::max(pcs, cs);
+      if (kap[i] > 0)
+        pvol += cvol[i];
+    }
+    rec.peak_ply_index = allreduce_max(comm, pk);
+    rec.peak_interlaminar = allreduce_max(comm, pcs);
+    rec.plastic_volume = allreduce_sum(comm, pvol);
+  };
+
+  // Newmark (average acceleration, beta = 1/4, gamma = 1/2: unconditionally
+  // stable, no numerical damping): the mass matrix, consistent; the
+  // state u_n, v_n, a_n; R = F_int(u) - F_ext(t) + M a(u) with
+  // a(u) = c0 (u - u_n) - c1 v_n - c2 a_n, and the tangent K_t + c0 M.
+  const bool dynamic = st.mode == "newmark";
+  const double beta = 0.25, gamma = 0.5, dt = st.time_step;
+  const double c0 = dynamic ? 1.0 / (beta * dt * dt) : 0.0, c1 = dynamic ? 1.0 / (beta * dt) : 0.0,
+               c2 = 1.0 / (2 * beta) - 1.0;
+  std::shared_ptr<fem::Form<double>> Mform;
+  std::unique_ptr<dolfinx::la::petsc::Matrix> M;
+  dolfinx::la::Vector<double> un(imap, bs), vn(imap, bs), an(imap, bs), acc(imap, bs),
+      Macc(imap, bs);
+  Vec acc_p = dolfinx::la::petsc::create_vector_wrap(acc),
+      Macc_p = dolfinx::la::petsc::create_vector_wrap(Macc);
+  if (dynamic)
+  {
+    auto Dq =
+        std::make_shared<FunctionSpace>(fem::create_functionspace(fs.mass_space, "density", mesh));
+    auto rho = std::make_shared<Function>(Dq);
+    auto rx = rho->x()->mutable_array();
+    for (std::int32_t ci = 0; ci < ncells; ++ci)
+      rx[static_cast<std::size_t>(Dq->dofmap()->cell_dofs(ci)[0])] =
+          c.materials
+              .at(c.plies[static_cast<std::size_t>(lm.ply_of_cell[static_cast<std::size_t>(ci)])]
+                      .material)
+              .rho;
+    rho->x()->scatter_fwd();
+    Mform = std::make_shared<fem::Form<double>>(
+        fem::create_form<double>(*fs.mass, {V, V}, {{"density", rho}}, {}, {}));
+    M = std::make_unique<dolfinx::la::petsc::Matrix>(fem::petsc::create_matrix(*Mform), false);
+    MatZeroEntries(M->mat());
+    fem::assemble_matrix(dolfinx::la::petsc::Matrix::set_block_fn(M->mat(), ADD_VALUES), *Mform,
+                         bcs);
+    MatAssemblyBegin(M->mat(), MAT_FLUSH_ASSEMBLY);
+    MatAssemblyEnd(M->mat(), MAT_FLUSH_ASSEMBLY);
+    fem::set_diagonal<double>(dolfinx::la::petsc::Matrix::set_fn(M->mat(), INSERT_VALUES), *V, bcs);
+    MatAssemblyBegin(M->mat(), MAT_FINAL_ASSEMBLY);
+    MatAssemblyEnd(M->mat(), MAT_FINAL_ASSEMBLY);
+  }
+  const std::size_t nlocal = static_cast<std::size_t>(imap->size_local() * bs);
+  auto inertia_residual = [&]()
+  {
+    // acc = a(u); b += M acc (owned rows), then the supports' rows zero.
+    const auto ux = u->x()->array();
+    auto ac = acc.mutable_array();
+    const auto uo = un.array(), vo = vn.array(), ao = an.array();
+    for (std::size_t k = 0; k < ac.size(); ++k)
+      ac[k] = c0 * (ux[k] - uo[k]) - c1 * vo[k] - c2 * ao[k];
+    MatMult(M->mat(), acc_p, Macc_p);
+    auto ba = b.mutable_array();
+    const auto ma = Macc.array();
+    for (std::size_t k = 0; k < nlocal; ++k)
+      ba[k] += ma[k];
+    fem::set_bc(ba, bcs);
+  };
+
+  // One Newton solve of the current step (traction set); throws when it
+  // does not converge.
+  auto newton = [&](StepRecord& rec, const std::string& where)
+  {
     bool converged = false;
     double rnorm = 0;
     for (int it = 0; it <= st.max_iterations; ++it)
@@ -743,13 +930,15 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
       const int bad = static_cast<int>(allreduce_sum(comm, static_cast<double>(failed_points)));
       t0 = clock();
       assemble_residual();
+      if (dynamic)
+        inertia_residual();
       rnorm = norm(comm, b) / fref;
       t_residual += secs(t0, clock());
       if (!std::isfinite(rnorm))
         throw std::runtime_error(
-            fmt::format("{}: the Newton iteration diverged at load factor {:.4g} (step {}, "
-                        "iteration {}): non-finite residual",
-                        c.file.string(), factor, step, it));
+            fmt::format("{}: the Newton iteration diverged at {} (iteration {}): non-finite "
+                        "residual",
+                        c.file.string(), where, it));
       if (rnorm <= st.tolerance && bad == 0)
       {
         converged = true;
@@ -765,6 +954,8 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
       if (!(elastic && elastic_factorised))
       {
         assemble_jacobian();
+        if (dynamic)
+          MatAXPY(A.mat(), c0, M->mat(), SUBSET_NONZERO_PATTERN);
         ksp.set_operator(A.mat());
         elastic_factorised = elastic;
         ++factorisations;
@@ -781,48 +972,116 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
     }
     rec.residual = rnorm;
     if (!converged)
-      throw std::runtime_error(fmt::format("{}: Newton did not converge at load factor {:.4g} "
-                                           "(step {} of {}): residual {:.3g} after {} iterations "
-                                           "(tolerance {:.3g}); the envelope load may exceed the "
-                                           "laminate's limit load (perfect plasticity), or use "
-                                           "more [screen] steps",
-                                           c.file.string(), factor, step, st.steps, rnorm,
-                                           st.max_iterations, st.tolerance));
+      throw std::runtime_error(
+          fmt::format("{}: Newton did not converge at {}: residual {:.3g} after {} iterations "
+                      "(tolerance {:.3g}); the load may exceed the laminate's limit load "
+                      "(perfect plasticity), or use more [screen] steps (a smaller time_step)",
+                      c.file.string(), where, rnorm, st.max_iterations, st.tolerance));
     state = trial;
+  };
+  auto finish_step = [&](StepRecord& rec, int step, double out_time)
+  {
     rec.probe_u = probe_values();
-    rec.external_work = allreduce_sum(comm, fem::assemble_scalar(*Wform));
-    // Peaks and plastic volume
-    double pk = 0, pcs = 0, pvol = 0;
-    for (std::int32_t ci = 0; ci < ncells; ++ci)
-    {
-      const auto i = static_cast<std::size_t>(ci);
-      const PointLaw& law = laws[static_cast<std::size_t>(lm.ply_of_cell[i])];
-      bool plastic = false;
-      for (std::size_t q = 0; q < nq; ++q)
-      {
-        const double* s = &stress[(i * nq + q) * static_cast<std::size_t>(nv)];
-        pk = std::max(pk, failure_index(law, s));
-        if (c.interface.normal > 0)
-          pcs = std::max(pcs, chang_springer_index(nv, s, c.interface.normal, c.interface.shear));
-        plastic = plastic || state[i * nq + q].kappa > 0;
-      }
-      if (plastic)
-        pvol += cvol[i];
-    }
-    rec.peak_ply_index = allreduce_max(comm, pk);
-    rec.peak_interlaminar = allreduce_max(comm, pcs);
-    rec.plastic_volume = allreduce_sum(comm, pvol);
+    // (2D forms are per unit thickness: a beam's section has width W.)
+    rec.external_work = allreduce_sum(comm, fem::assemble_scalar(*Wform)) * (beam ? c.width : 1.0);
+    envelope_indices(rec);
     if (talk)
-      fmt::print("  step {:3d}  factor {:.3f}  Newton {:2d}  |R|/|F| {:.2e}  peak index {:.4f}  "
+      fmt::print("  step {:4d}  {} {:.4g}  Newton {:2d}  |R|/|F| {:.2e}  peak index {:.4f}  "
                  "interlaminar {:.4f}\n",
-                 step, factor, rec.iterations, rnorm, rec.peak_ply_index, rec.peak_interlaminar);
+                 step, dynamic ? "t" : "factor", dynamic ? rec.time : rec.factor, rec.iterations,
+                 rec.residual, rec.peak_ply_index, rec.peak_interlaminar);
     res.steps.push_back(rec);
     if (xdmf)
     {
       u1->interpolate(*u);
-      xdmf->write_function(*u1, factor);
+      xdmf->write_function(*u1, out_time);
+    }
+  };
+
+  if (!dynamic)
+  {
+    for (int step = 1; step <= st.steps; ++step)
+    {
+      const double factor = static_cast<double>(step) / st.steps;
+      set_traction(scaled(factor));
+      StepRecord rec;
+      rec.factor = factor;
+      newton(rec, fmt::format("load factor {:.4g} (step {} of {})", factor, step, st.steps));
+      finish_step(rec, step, factor);
     }
   }
+  else
+  {
+    auto history_factors = [&](double t)
+    {
+      std::vector<double> f(c.loads.size());
+      for (std::size_t li = 0; li < c.loads.size(); ++li)
+        f[li] = c.loads[li].history(t);
+      return f;
+    };
+    // At rest at t = 0, a_0 = M^-1 (F_ext(0) - F_int(0)): nonzero for a
+    // load applied suddenly.
+    set_traction(history_factors(0.0));
+    {
+      update_points();
+      assemble_residual(); // F_int(0) - F_ext(0) = -F_ext(0)
+      dolfinx::la::petsc::KrylovSolver mksp(comm);
+      mksp.set_options_prefix("screen_mass_");
+      PetscOptionsSetValue(nullptr, "-screen_mass_ksp_type", "preonly");
+      PetscOptionsSetValue(nullptr, "-screen_mass_pc_type", "cholesky");
+      PetscOptionsSetValue(nullptr, "-screen_mass_pc_factor_mat_solver_type", "mumps");
+      mksp.set_from_options();
+      mksp.set_operator(M->mat());
+      Vec an_p = dolfinx::la::petsc::create_vector_wrap(an);
+      mksp.solve(an_p, b_p);
+      VecScale(an_p, -1.0);
+      VecDestroy(&an_p);
+      an.scatter_fwd();
+    }
+    const auto nsteps = static_cast<int>(std::ceil(st.end_time / dt - 1e-9));
+    for (int step = 1; step <= nsteps; ++step)
+    {
+      const double t = std::min(step * dt, st.end_time + 0.5 * dt);
+      const auto f = history_factors(t);
+      set_traction(f);
+      StepRecord rec;
+      rec.time = t;
+      for (double v : f)
+        rec.factor = std::max(rec.factor, std::abs(v));
+      // Start from u_n (the predictor a = -c1 v_n - c2 a_n).
+      std::copy(un.array().begin(), un.array().end(), u->x()->mutable_array().begin());
+      newton(rec, fmt::format("t = {:.4g} s (step {} of {})", t, step, nsteps));
+      // a_{n+1}, v_{n+1}, u_n = u.
+      {
+        const auto ux = u->x()->array();
+        auto uo = un.mutable_array();
+        auto vo = vn.mutable_array();
+        auto ao = an.mutable_array();
+        for (std::size_t k = 0; k < uo.size(); ++k)
+        {
+          const double a1 = c0 * (ux[k] - uo[k]) - c1 * vo[k] - c2 * ao[k];
+          vo[k] += dt * ((1 - gamma) * ao[k] + gamma * a1);
+          ao[k] = a1;
+          uo[k] = ux[k];
+        }
+      }
+      // Kinetic energy 1/2 v.M.v
+      {
+        auto ac = acc.mutable_array();
+        std::copy(vn.array().begin(), vn.array().end(), ac.begin());
+        MatMult(M->mat(), acc_p, Macc_p);
+        double ke = 0;
+        const auto ma = Macc.array();
+        const auto vv = vn.array();
+        for (std::size_t k = 0; k < nlocal; ++k)
+          ke += 0.5 * vv[k] * ma[k];
+        rec.kinetic_energy = allreduce_sum(comm, ke) * (beam ? c.width : 1.0);
+      }
+      finish_step(rec, step, t);
+    }
+  }
+  VecDestroy(&acc_p);
+  VecDestroy(&Macc_p);
   VecDestroy(&b_p);
   VecDestroy(&du_p);
   if (near_null)
@@ -832,30 +1091,6 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
                "{:.2f} s ({} "
                "factorisation(s))\n",
                t_points, t_residual, t_jacobian, t_solve, factorisations);
-
-  // Indices per cell (the largest over its points) at the envelope.
-  const bool want_h =
-      std::find(st.measures.begin(), st.measures.end(), Measure::hoffman) != st.measures.end();
-  const bool want_vm =
-      std::find(st.measures.begin(), st.measures.end(), Measure::von_mises) != st.measures.end();
-  const bool want_cs = std::find(st.measures.begin(), st.measures.end(), Measure::chang_springer) !=
-                       st.measures.end();
-  const std::size_t nc = static_cast<std::size_t>(ncells);
-  std::vector<double> hi(nc, 0), vmi(nc, 0), csi(nc, 0), kap(nc, 0);
-  for (std::size_t i = 0; i < nc; ++i)
-  {
-    const PointLaw& law = laws[static_cast<std::size_t>(lm.ply_of_cell[i])];
-    for (std::size_t q = 0; q < nq; ++q)
-    {
-      const double* s = &stress[(i * nq + q) * static_cast<std::size_t>(nv)];
-      hi[i] = std::max(hi[i], failure_index(law, s));
-      vmi[i] = std::max(vmi[i], von_mises(nv, s) / law.f_ref);
-      if (c.interface.normal > 0)
-        csi[i] =
-            std::max(csi[i], chang_springer_index(nv, s, c.interface.normal, c.interface.shear));
-      kap[i] = std::max(kap[i], state[i * nq + q].kappa);
-    }
-  }
 
   // Seeds per ply and per interface, gathered on every rank.
   const double thr = st.threshold;

@@ -378,9 +378,26 @@ Case read_case(const std::filesystem::path& file)
     if (s.max_iterations < 1)
       sc->fail("max_iterations", "must be >= 1");
     s.mode = sc->string("mode", s.mode);
-    if (s.mode != "static")
-      sc->fail("mode", "only 'static' (the load envelope, quasi-static) is available; the implicit "
-                       "dynamic (Newmark) mode is not built yet");
+    if (s.mode != "static" && s.mode != "newmark")
+      sc->fail("mode", "static (the load envelope, quasi-static) or newmark (implicit dynamics "
+                       "over the load histories)");
+    if (s.mode == "newmark")
+    {
+      s.time_step = sc->positive("time_step");
+      double last = 0;
+      for (const auto& l : c.loads)
+        if (!l.history.times().empty())
+          last = std::max(last, l.history.times().back());
+      s.end_time = sc->positive("end_time", last > 0 ? last : 0.0);
+      if (!(s.end_time > 0))
+        sc->fail("mode",
+                 "newmark needs [screen] end_time, or loads with a function to take it from");
+      if (s.end_time / s.time_step > 1e6)
+        sc->fail("time_step", fmt::format("{:.3g} steps to end_time {:g}: too many",
+                                          s.end_time / s.time_step, s.end_time));
+    }
+    else if (sc->has("time_step") || sc->has("end_time"))
+      sc->fail(sc->has("time_step") ? "time_step" : "end_time", "is for mode = \"newmark\"");
     s.linear_solver = sc->string("linear_solver", s.linear_solver);
     if (s.linear_solver != "direct" && s.linear_solver != "iterative")
       sc->fail("linear_solver", "direct (MUMPS LU) or iterative (CG + GAMG)");

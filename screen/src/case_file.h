@@ -106,7 +106,10 @@ struct ScreenSettings
   int steps = 4;           ///< load increments up to the envelope
   double tolerance = 1e-8; ///< Newton: |F| relative to the external force
   int max_iterations = 25;
-  std::string mode = "static";          ///< static (the load envelope)
+  std::string mode =
+      "static"; ///< static (the load envelope) | newmark (implicit dynamics over the histories)
+  double time_step = 0; ///< newmark: the time step, s
+  double end_time = 0;  ///< newmark: the end (default: the last time of the loads' histories)
   std::string linear_solver = "direct"; ///< direct (MUMPS) | iterative (CG + GAMG)
   bool plasticity = true;
 };

@@ -120,8 +120,8 @@ std::string region_json(const Case& c, const ScreenResult& r, double cell_size)
 std::string history_csv(const ScreenResult& r)
 {
   std::string s =
-      "step,load_factor,newton_iterations,residual,peak_ply_index,peak_interlaminar_index,"
-      "plastic_volume,external_work";
+      "step,time,load_factor,newton_iterations,residual,peak_ply_index,peak_interlaminar_index,"
+      "plastic_volume,external_work,kinetic_energy";
   const std::size_t np = r.steps.empty() ? 0 : r.steps.front().probe_u.size();
   for (std::size_t k = 0; k < np; ++k)
     s += fmt::format(",probe{0}_ux,probe{0}_uy,probe{0}_uz", k + 1);
@@ -129,9 +129,9 @@ std::string history_csv(const ScreenResult& r)
   for (std::size_t i = 0; i < r.steps.size(); ++i)
   {
     const auto& st = r.steps[i];
-    s += fmt::format("{},{:.9g},{},{:.6e},{:.9g},{:.9g},{:.9g},{:.9g}", i + 1, st.factor,
-                     st.iterations, st.residual, st.peak_ply_index, st.peak_interlaminar,
-                     st.plastic_volume, st.external_work);
+    s += fmt::format("{},{:.9g},{:.9g},{},{:.6e},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}", i + 1,
+                     st.time, st.factor, st.iterations, st.residual, st.peak_ply_index,
+                     st.peak_interlaminar, st.plastic_volume, st.external_work, st.kinetic_energy);
     for (const auto& u : st.probe_u)
       s += fmt::format(",{:.9e},{:.9e},{:.9e}", u[0], u[1], u[2]);
     s += "\n";

@@ -13,7 +13,10 @@ namespace fdem::screen
 
 struct StepRecord
 {
-  double factor = 0; ///< load factor (1: the envelope)
+  double factor = 0; ///< static: the load factor (1: the envelope); newmark: the largest |history
+                     ///< factor| at `time`
+  double time = 0;   ///< newmark: the time, s (static: 0)
+  double kinetic_energy = 0; ///< newmark: 1/2 v.M.v (N mm)
   int iterations = 0;
   double residual = 0; ///< final |R| / |F_ext|
   std::vector<std::array<double, 3>> probe_u;
@@ -43,6 +46,7 @@ struct ScreenResult
   std::int64_t cells = 0, cells_marked = 0, dofs = 0;
   double volume = 0, marked_volume = 0;
   double peak_hoffman = 0, peak_von_mises = 0, peak_chang_springer = 0;
+  std::array<double, 3> applied_force{}; ///< the loads' resultant at the envelope, as meshed (N)
   double wall_time = 0;
   int ranks = 1;
   std::string summary; ///< the one-paragraph text summary

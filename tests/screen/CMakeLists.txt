@@ -83,3 +83,10 @@ if(FDEM_HAVE_SCREEN)
   fdem_screen_cli_test(load_on_no_boundary 2 "bad_load[.]toml:25:10: loads[[]0[]][.]center = [[]60, 20[]]: .*loads no boundary"
     ARGS ${_screen_data}/bad_load.toml --out ${_screen_out}/bad)
 endif()
+
+# The workflow's maps of the plate case, checked against region.json.
+if(FDEM_HAVE_SCREEN AND _screen_py_ok EQUAL 0)
+  add_test(NAME cli.screen_plate_case_maps
+           COMMAND ${FDEM_TEST_PYTHON} ${PROJECT_SOURCE_DIR}/workflows/screen_maps.py ${_screen_out}/plate_case --check)
+  set_tests_properties(cli.screen_plate_case_maps PROPERTIES LABELS cli FIXTURES_REQUIRED screen_plate_case)
+endif()

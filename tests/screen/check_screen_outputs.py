@@ -84,7 +84,10 @@ def main():
     if f"{100 * frac:.2f}% of the volume" not in summary:
         fail("summary.txt does not state the marked volume fraction of region.json")
     rows = list(csv.DictReader(open(os.path.join(out, "screen_history.csv"))))
-    if not rows or abs(float(rows[-1]["load_factor"]) - 1.0) > 1e-12:
+    if not rows:
+        fail("screen_history.csv has no steps")
+    static = all(float(r["time"]) == 0 for r in rows)
+    if static and abs(float(rows[-1]["load_factor"]) - 1.0) > 1e-12:
         fail("screen_history.csv does not end at the load envelope (factor 1)")
     print(f"check_screen_outputs: {out}: {ncells} cells, {int(marker.sum())} marked, "
           f"{len(fields['displacement'])} displacement steps: ok")

@@ -342,6 +342,84 @@ TEST(ScreenVerification, BarInTensionYieldsAtTheExpectedLoad)
   }
 }
 
+// The implicit dynamic mode (Newmark, average acceleration) against
+// d'Alembert: a fixed-free aluminium bar, L = 100 mm, under an end force
+// applied suddenly and held. The end moves at a constant speed to twice
+// the static elongation at t = 2L/c and back to zero at 4L/c (c =
+// sqrt(E / rho), the bar speed). Limits: the peak 2 u_st within 3% (the
+// dispersion of the discrete bar rounds the corners of the sawtooth), its
+// time within 3%, the mean over a period u_st within 2%. The recorded
+// work of the (constant) force is F u_end (the 2D forms' width scaling),
+// and at the peak the bar is nearly at rest.
+TEST(ScreenVerification, NewmarkBarUnderASuddenLoad)
+{
+  const Case c = case_from("newmark", R"(
+title = "bar, suddenly applied end load"
+[structure]
+type = "beam"
+length = 100.0
+width = 4.0
+[layup]
+material = "aluminium"
+angles = [0]
+thickness = 4.0
+[[plasticity]]
+material = "aluminium"
+yield = 1000.0
+[[supports]]
+face = "x0"
+type = "symmetry"
+[[supports]]
+face = "z0"
+type = "symmetry"
+[functions.step]
+t = [0.0, 1.0]
+f = [1.0, 1.0]
+[[loads]]
+face = "x1"
+force = [1000.0, 0.0, 0.0]
+function = "step"
+[screen]
+measures = ["von_mises"]
+mode = "newmark"
+time_step = 0.25e-6
+end_time = 80e-6
+[screen.mesh]
+size = 1.0
+)");
+  const auto al = lib("aluminium");
+  const double L = 100, A = 16, F = 1000, E = al.E1;
+  const double ust = F * L / (E * A), cbar = std::sqrt(E / al.rho), T = 4 * L / cbar;
+  const auto r = run(c, {{100.0, 0.0, 0.0}});
+  double umax = 0, tmax = 0, mean = 0, ke_at_max = 0, w_at_max = 0;
+  int n = 0;
+  for (const auto& s : r.steps)
+  {
+    const double ue = s.probe_u[0][0];
+    if (ue > umax)
+    {
+      umax = ue;
+      tmax = s.time;
+      ke_at_max = s.kinetic_energy;
+      w_at_max = s.external_work;
+    }
+    if (s.time <= T)
+    {
+      mean += ue;
+      ++n;
+    }
+  }
+  mean /= n;
+  std::printf(
+      "Newmark bar: peak %.5f mm (2 u_st %.5f) at %.2f us (2L/c %.2f us), mean %.5f (u_st %.5f)\n",
+      umax, 2 * ust, tmax * 1e6, 0.5 * T * 1e6, mean, ust);
+  EXPECT_NEAR(umax / (2 * ust), 1.0, 0.03);
+  EXPECT_NEAR(tmax / (0.5 * T), 1.0, 0.03);
+  EXPECT_NEAR(mean / ust, 1.0, 0.02);
+  EXPECT_NEAR(w_at_max, F * umax, 0.03 * F * umax);
+  EXPECT_LT(ke_at_max, 0.05 * w_at_max);
+}
+
 namespace
 {
 std::string plate_marking_case(double threshold, double margin)
@@ -488,22 +566,29 @@ TEST(ScreenMarking, PlateWithAHoleMarksTheHoleEdgeFirst)
     EXPECT_LT(std::hypot(p.x, p.y), 5.0 + 1.0) << p.x << ", " << p.y;
 }
 
-// A load patch smaller than a cell holds no facet: a clear error.
-TEST(ScreenInput, PatchWithoutFacetsIsAnError)
+// The loads' resultant is exact on any mesh: a patch smaller than a cell
+// (radius 0.3 mm on 2 mm cells), one cutting cells, and one on whole
+// cells all carry the case's force to 1e-12. The small patch sits on the
+// node shared by four cells: it loads those four by a quarter each, as the
+// 4 x 4 mm patch of the same cells does, and the plate deflects the same.
+TEST(ScreenInput, LoadResultantIsExactOnAnyMesh)
 {
-  std::string text = plate_marking_case(0.5, 0.0);
-  text.replace(text.find("half_size = [2.0, 2.0]"), 22, "radius = 0.3");
-  const Case c = case_from("nofacet", text);
-  try
+  double w_small = 0, w_whole = 0;
+  for (const std::string patch : {"radius = 0.3", "radius = 3.1", "half_size = [2.0, 2.0]"})
   {
-    run(c);
-    FAIL() << "no error";
+    std::string text = plate_marking_case(0.5, 0.0);
+    text.replace(text.find("half_size = [2.0, 2.0]"), 22, patch);
+    const Case c = case_from("patch", text);
+    const auto r = run(c, {{20.0, 20.0, 0.75}});
+    EXPECT_NEAR(r.applied_force[2], -200.0, 1e-12 * 200.0) << patch;
+    EXPECT_NEAR(r.applied_force[0], 0.0, 1e-12 * 200.0) << patch;
+    const double w = -r.steps.back().probe_u[0][2];
+    if (patch == "radius = 0.3")
+      w_small = w;
+    if (patch[0] == 'h')
+      w_whole = w;
   }
-  catch (const InputError& e)
-  {
-    EXPECT_NE(std::string(e.what()).find("loads[0]"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("no whole boundary facet"), std::string::npos) << e.what();
-  }
+  EXPECT_NEAR(w_small, w_whole, 1e-9 * w_whole);
 }
 
 int main(int argc, char** argv)

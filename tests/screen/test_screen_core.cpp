@@ -347,8 +347,14 @@ TEST(ScreenCaseFile, BadInputNamesTheKey)
   EXPECT_NE(e.find("supports"), std::string::npos) << e;
   e = error_of(with("normal_strength = 50.0", "normal_strength = -5.0"));
   EXPECT_NE(e.find("interface.normal_strength"), std::string::npos) << e;
-  e = error_of(base + "[screen]\nmode = \"newmark\"\n");
+  e = error_of(base + "[screen]\nmode = \"explicit\"\n");
   EXPECT_NE(e.find("screen.mode"), std::string::npos) << e;
+  e = error_of(base + "[screen]\nmode = \"newmark\"\n");
+  EXPECT_NE(e.find("screen.time_step: required"), std::string::npos) << e;
+  e = error_of(base + "[screen]\nmode = \"newmark\"\ntime_step = 1e-7\n");
+  EXPECT_NE(e.find("end_time"), std::string::npos) << e; // no history to take it from
+  e = error_of(base + "[screen]\ntime_step = 1e-7\n");
+  EXPECT_NE(e.find("is for mode = \"newmark\""), std::string::npos) << e;
   e = error_of(base + "[screen]\nmeasures = [\"tsai_wu\"]\n");
   EXPECT_NE(e.find("unknown measure 'tsai_wu'"), std::string::npos) << e;
 }
