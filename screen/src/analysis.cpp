@@ -1266,6 +1266,9 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
 
   if (xdmf)
   {
+    // The cell fields at the last output time (the envelope's factor 1, or
+    // the dynamic run's end).
+    const double field_time = dynamic ? res.steps.back().time : 1.0;
     auto D0 = dg_space(mesh, 1);
     const auto& ddm = *D0->dofmap();
     auto write_cells = [&](const std::string& name, const std::vector<double>& v)
@@ -1276,7 +1279,7 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
       for (std::int32_t ci = 0; ci < ncells; ++ci)
         x[static_cast<std::size_t>(ddm.cell_dofs(ci)[0])] = v[static_cast<std::size_t>(ci)];
       f.x()->scatter_fwd();
-      xdmf->write_function(f, 1.0);
+      xdmf->write_function(f, field_time);
     };
     std::vector<double> plyv(nc);
     for (std::size_t i = 0; i < nc; ++i)
@@ -1288,6 +1291,20 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
     write_cells("plastic_strain", kap);
     write_cells("seed", seed);
     write_cells("marker", marker);
+    // The region as cell tags (dolfinx MeshTags, a grid of its own): the
+    // marked cells, tagged with their ply number from 1.
+    {
+      std::vector<std::int32_t> cells, values;
+      for (std::int32_t ci = 0; ci < ncells; ++ci)
+        if (marker[static_cast<std::size_t>(ci)] > 0)
+        {
+          cells.push_back(ci);
+          values.push_back(lm.ply_of_cell[static_cast<std::size_t>(ci)] + 1);
+        }
+      dm::MeshTags<std::int32_t> tags(mesh, tdim, std::move(cells), std::move(values));
+      tags.name = "region";
+      xdmf->write_meshtags(tags, "/Xdmf/Domain/Grid[@Name='mesh']/Geometry");
+    }
     xdmf->close();
     xdmf.reset();
     MPI_Barrier(comm);

@@ -334,3 +334,14 @@ if(_fdem_mpl_ok EQUAL 0)
   set_tests_properties(cli.plate_case_maps PROPERTIES LABELS cli TIMEOUT 120
                        FIXTURES_REQUIRED cli_plate)
 endif()
+
+# The full-DE variant of the plate (the reference of the screen's cost,
+# docs/screen.md): the model reads and meshes. Its run (35 s on one core)
+# is labelled long.
+fdem_cli_test(plate_full_de_check 0 "plate_full_de"
+              ARGS check ${PROJECT_SOURCE_DIR}/examples/plate_impact/plate_full_de.toml)
+fdem_cli_test(plate_full_de_run 0 "done: [0-9]+ steps in .*final energy error"
+              CLEAN ${FDEM_CLI_OUT}/plate_full_de
+              ARGS run ${PROJECT_SOURCE_DIR}/examples/plate_impact/plate_full_de.toml
+                   --out ${FDEM_CLI_OUT}/plate_full_de --threads 2)
+set_tests_properties(cli.plate_full_de_run PROPERTIES LABELS long TIMEOUT 600)

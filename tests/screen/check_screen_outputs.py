@@ -77,6 +77,17 @@ def main():
         for x, y in p["cells"]:
             if not any(b["x0"] <= x <= b["x1"] and b["y0"] <= y <= b["y1"] for b in p["boxes"]):
                 fail(f"ply {j}: cell ({x}, {y}) lies in none of its boxes")
+    # The region as cell tags (a MeshTags grid "region": ply + 1 per marked cell).
+    grid = next((g for g in tree.iter("Grid") if g.get("Name") == "region"), None)
+    if grid is None:
+        fail("no MeshTags grid 'region' in screen.xdmf")
+    tag_path = grid.find("Attribute").find("DataItem").text.strip().split(":")[1]
+    tags = np.asarray(h5[tag_path]).ravel()
+    if tags.size != int(marker.sum()):
+        fail(f"region tags {tags.size} cells, the marker {int(marker.sum())}")
+    for j, p in enumerate(region["plies"]):
+        if int(np.sum(tags == j + 1)) != p["marked_cells"]:
+            fail(f"region tags: ply {j} has {int(np.sum(tags == j + 1))} cells, region.json {p['marked_cells']}")
     frac = region["marked_volume_fraction"]
     if not 0 <= frac <= 1:
         fail(f"marked volume fraction {frac}")
