@@ -92,4 +92,19 @@ std::filesystem::path default_library_path()
   return std::filesystem::path(FDEM_DATA_DIR) / "materials.toml";
 }
 
+MaterialLibrary read_file_materials(const io::TableReader& top, const std::filesystem::path& dir)
+{
+  std::filesystem::path path = default_library_path();
+  if (top.has("material_library"))
+  {
+    const std::filesystem::path q(top.string("material_library"));
+    path = q.is_absolute() ? q : dir / q;
+  }
+  MaterialLibrary lib = read_material_library(path);
+  if (auto mats = top.optional_table("materials"))
+    for (const auto& name : mats->keys())
+      lib[name] = parse_material(mats->table(name), name);
+  return lib;
+}
+
 } // namespace fdem::material

@@ -25,4 +25,9 @@ MaterialLibrary read_material_library(const std::filesystem::path& file);
 /// The bundled library (fdem/data/materials.toml).
 std::filesystem::path default_library_path();
 
+/// The materials of a model or case file: its `material_library` (a path
+/// relative to `dir`, the file's folder) or the bundled library, then its
+/// own `[materials.NAME]` tables, which win.
+MaterialLibrary read_file_materials(const io::TableReader& top, const std::filesystem::path& dir);
+
 } // namespace fdem::material

@@ -185,12 +185,7 @@ Model read_model(const std::filesystem::path& path)
   const int gd = model.mesh.gdim;
 
   // Materials: the library, then the model's own.
-  material::MaterialLibrary lib = material::read_material_library(
-      top.has("material_library") ? resolve(top.string("material_library"))
-                                  : material::default_library_path());
-  if (auto mats = top.optional_table("materials"))
-    for (const auto& name : mats->keys())
-      lib[name] = material::parse_material(mats->table(name), name);
+  material::MaterialLibrary lib = material::read_file_materials(top, dir);
 
   // Functions
   model.functions.emplace_back();

@@ -1210,39 +1210,37 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
     return p;
   };
   const double link = 1.5 * lm.cell_size;
+  // One ply's or interface's part of the region: its peak over the cells
+  // `in`, its seeds, and its marked cells gathered from every rank.
+  auto region_part = [&](std::size_t index, const std::vector<double>& values,
+                         const std::vector<char>& in, std::size_t seeds, std::int64_t marked,
+                         double marked_vol, const std::vector<double>& xy)
+  {
+    RegionPart rp;
+    rp.index = static_cast<int>(index);
+    std::tie(rp.peak, rp.where) = peak_where(values, in);
+    rp.seeds = static_cast<std::int64_t>(seeds);
+    rp.marked = allreduce_sum(comm, marked);
+    rp.marked_volume = allreduce_sum(comm, marked_vol);
+    rp.cells = dedupe(to_points(allgather(comm, xy)));
+    rp.boxes = cluster_boxes(rp.cells, link, 0.5 * lm.cell_size);
+    return rp;
+  };
   for (std::size_t j = 0; j < nplies; ++j)
   {
     std::vector<char> in(nc, 0);
     for (std::size_t i = 0; i < nc; ++i)
       in[i] = static_cast<std::size_t>(lm.ply_of_cell[i]) == j;
-    RegionPart rp;
-    rp.index = static_cast<int>(j);
-    const auto [pv, pw] = peak_where(want_vm && !want_h ? vmi : hi, in);
-    rp.peak = pv;
-    rp.where = pw;
-    rp.seeds = static_cast<std::int64_t>(ply_seeds[j].size());
-    rp.marked = allreduce_sum(comm, ply_marked_n[j]);
-    rp.marked_volume = allreduce_sum(comm, ply_marked_vol[j]);
-    rp.cells = dedupe(to_points(allgather(comm, ply_marked_xy[j])));
-    rp.boxes = cluster_boxes(rp.cells, link, 0.5 * lm.cell_size);
-    res.plies.push_back(rp);
+    res.plies.push_back(region_part(j, want_vm && !want_h ? vmi : hi, in, ply_seeds[j].size(),
+                                    ply_marked_n[j], ply_marked_vol[j], ply_marked_xy[j]));
   }
   for (std::size_t k = 0; k < nif; ++k)
   {
     std::vector<char> in(nc, 0);
     for (std::size_t i = 0; i < nc; ++i)
       in[i] = touches(i, k);
-    RegionPart rp;
-    rp.index = static_cast<int>(k);
-    const auto [pv, pw] = peak_where(csi, in);
-    rp.peak = pv;
-    rp.where = pw;
-    rp.seeds = static_cast<std::int64_t>(if_seeds[k].size());
-    rp.marked = allreduce_sum(comm, if_marked_n[k]);
-    rp.marked_volume = allreduce_sum(comm, if_marked_vol[k]);
-    rp.cells = dedupe(to_points(allgather(comm, if_marked_xy[k])));
-    rp.boxes = cluster_boxes(rp.cells, link, 0.5 * lm.cell_size);
-    res.interfaces.push_back(rp);
+    res.interfaces.push_back(region_part(k, csi, in, if_seeds[k].size(), if_marked_n[k],
+                                         if_marked_vol[k], if_marked_xy[k]));
   }
   double vol = 0, mvol = 0;
   std::int64_t nmarked = 0;

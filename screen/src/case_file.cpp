@@ -97,17 +97,24 @@ void read_layup(const TableReader& t, const material::MaterialLibrary& lib, Case
   c.thickness = z;
 }
 
-Support read_support(const TableReader& t, Structure s)
+/// A face name of the box, checked: x0 x1 y0 y1 z0 z1 (a beam: x0 x1 z0 z1).
+std::string read_face(const TableReader& t, bool beam, const std::string& fallback = "")
 {
-  Support sp;
-  sp.face = t.string("face");
-  const bool beam = s == Structure::beam;
+  const std::string face = fallback.empty() ? t.string("face") : t.string("face", fallback);
   const std::vector<std::string> faces =
       beam ? std::vector<std::string>{"x0", "x1", "z0", "z1"}
            : std::vector<std::string>{"x0", "x1", "y0", "y1", "z0", "z1"};
-  if (std::find(faces.begin(), faces.end(), sp.face) == faces.end())
+  if (std::find(faces.begin(), faces.end(), face) == faces.end())
     t.fail("face", beam ? "a beam's faces are x0, x1 (its ends), z0, z1 (bottom, top)"
                         : "a plate's faces are x0, x1, y0, y1, z0, z1");
+  return face;
+}
+
+Support read_support(const TableReader& t, Structure s)
+{
+  Support sp;
+  const bool beam = s == Structure::beam;
+  sp.face = read_face(t, beam);
   const int normal = sp.face[0] - 'x'; // 0, 1, 2
   sp.type = t.string("type");
   if (sp.type == "clamped")
@@ -195,19 +202,8 @@ Case read_case(const std::filesystem::path& file)
   Case c;
   c.file = file;
   c.title = top.string("title", "");
-  auto resolve = [&](const std::string& p)
-  {
-    std::filesystem::path q(p);
-    return q.is_absolute() ? q : file.parent_path() / q;
-  };
-
   // Materials: the bundled library (or the case's), then the case's own.
-  material::MaterialLibrary lib = material::read_material_library(
-      top.has("material_library") ? resolve(top.string("material_library"))
-                                  : material::default_library_path());
-  if (auto mats = top.optional_table("materials"))
-    for (const auto& name : mats->keys())
-      lib[name] = material::parse_material(mats->table(name), name);
+  const material::MaterialLibrary lib = material::read_file_materials(top, file.parent_path());
 
   // Structure
   const auto st = top.table("structure");
@@ -259,15 +255,7 @@ Case read_case(const std::filesystem::path& file)
     Load l;
     l.key = fmt::format("loads[{}]", i);
     const bool beam = c.structure == Structure::beam;
-    l.face = t.string("face", "z1");
-    {
-      const std::vector<std::string> faces =
-          beam ? std::vector<std::string>{"x0", "x1", "z0", "z1"}
-               : std::vector<std::string>{"x0", "x1", "y0", "y1", "z0", "z1"};
-      if (std::find(faces.begin(), faces.end(), l.face) == faces.end())
-        t.fail("face", beam ? "a beam's faces are x0, x1, z0, z1"
-                            : "a plate's faces are x0, x1, y0, y1, z0, z1");
-    }
+    l.face = read_face(t, beam, "z1");
     // The face's extent in its own coordinates.
     const int normal = l.face[0] - 'x';
     const double ext[3] = {c.length, beam ? 0.0 : c.width, c.thickness};
