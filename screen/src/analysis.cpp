@@ -627,7 +627,9 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
     fallback("-screen_ksp_type", "preonly");
     fallback("-screen_pc_type",
              "cholesky"); // the consistent tangent of associative plasticity is symmetric
-    fallback("-screen_pc_factor_mat_solver_type", "mumps");
+    // CHOLMOD (supernodal, serial) is about 20% faster than MUMPS with
+    // Debian's PORD ordering on one rank; MUMPS on several.
+    fallback("-screen_pc_factor_mat_solver_type", nranks == 1 ? "cholmod" : "mumps");
   }
   else
   {
@@ -962,7 +964,25 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
       }
       t1 = clock();
       t_jacobian += secs(t0, t1);
-      ksp.solve(du_p, b_p);
+      try
+      {
+        ksp.solve(du_p, b_p);
+      }
+      catch (const std::runtime_error& e)
+      {
+        throw InputError(
+            fmt::format("{}: the tangent is singular at {} ({}): the [[supports]] likely leave a "
+                        "rigid-body motion free (every direction and rotation must be held)",
+                        c.file.string(), where, e.what()));
+      }
+      {
+        KSPConvergedReason reason;
+        KSPGetConvergedReason(ksp.ksp(), &reason);
+        if (reason < 0)
+          throw std::runtime_error(
+              fmt::format("{}: the linear solver failed at {} (PETSc reason {})", c.file.string(),
+                          where, static_cast<int>(reason)));
+      }
       t_solve += secs(t1, clock());
       du.scatter_fwd();
       auto ux = u->x()->mutable_array();

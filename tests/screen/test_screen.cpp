@@ -531,6 +531,9 @@ type = "symmetry"
 [[supports]]
 face = "y0"
 type = "symmetry"
+[[supports]]
+face = "z0"
+type = "symmetry"
 [[loads]]
 face = "x1"
 force = [10000.0, 0.0, 0.0]
@@ -543,7 +546,8 @@ threshold = )" +
 }
 } // namespace
 
-// Kirsch: a quarter of a 200 x 100 x 2 mm aluminium plate with a 10 mm
+// Kirsch: a quarter of a 200 x 100 x 4 mm aluminium plate (its lower
+// half: symmetry on z = 0 too) with a 10 mm
 // hole (d / W = 0.1) under a 100 MPa remote tension. The stress
 // concentration at the hole's edge, on the section across the load, is
 // 3 for an infinite plate and 3.03 for this width (Howland; Heywood's
@@ -589,6 +593,26 @@ TEST(ScreenInput, LoadResultantIsExactOnAnyMesh)
       w_whole = w;
   }
   EXPECT_NEAR(w_small, w_whole, 1e-9 * w_whole);
+}
+
+// Supports that leave a rigid-body motion free (here the translation in
+// z and the rotations of a plate held only on x = 0 by symmetry): a clear
+// error, not a solution of a singular system.
+TEST(ScreenInput, FreeRigidBodyMotionIsAnError)
+{
+  std::string text = hole_case(1.0);
+  const auto at = text.find("[[supports]]\nface = \"y0\"");
+  ASSERT_NE(at, std::string::npos);
+  text.erase(at, text.find("[[loads]]") - at);
+  try
+  {
+    run(case_from("free", text));
+    FAIL() << "no error";
+  }
+  catch (const InputError& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("rigid-body motion"), std::string::npos) << e.what();
+  }
 }
 
 int main(int argc, char** argv)
