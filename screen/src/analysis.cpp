@@ -274,117 +274,33 @@ std::shared_ptr<FunctionSpace> p1_space(const std::shared_ptr<dm::Mesh>& mesh, i
   return std::make_shared<FunctionSpace>(fem::create_functionspace(mesh, e, bs));
 }
 
-} // namespace
-
-ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
+/// The loads on the mesh (docs/screen.md): the tagged facets, the traction
+/// of each load's force per cell (unscaled), the facet each loaded cell
+/// carries, and the resultant at the envelope.
+struct LoadField
 {
-  const auto t_start = std::chrono::steady_clock::now();
-  int rank = 0, nranks = 1;
-  MPI_Comm_rank(comm, &rank);
-  MPI_Comm_size(comm, &nranks);
-  const bool talk = opt.verbose && rank == 0;
-  const bool beam = c.structure == Structure::beam;
-  const int nv = beam ? 3 : 6; // Voigt size
-  const int gdim = beam ? 2 : 3;
-  const auto& st = c.screen;
+  std::vector<std::int32_t> facets;                         ///< sorted, unique
+  std::vector<std::vector<std::array<double, 3>>> traction; ///< [load][cell]
+  std::vector<std::int32_t> cell_facet;                     ///< -1: no loaded facet
+  std::array<double, 3> applied{0, 0, 0};
+};
 
-  // Mesh, spaces, functions
-  LaminateMesh lm = build_mesh(comm, c);
-  auto mesh = lm.mesh;
+// Loads: each force is spread uniformly over its patch. A facet of the
+// face takes the share of the force that its overlap with the patch has
+// of the patch's (meshed) area, uniformly over the facet: the resultant
+// is exact on any mesh, and a patch smaller than a cell loads the cells
+// it touches. The overlap is sampled on a 16 x 16 grid of each facet
+// (64 points on a beam's edges). Facets are tagged 1; the traction lives
+// in the cell behind each facet.
+LoadField build_loads(MPI_Comm comm, const Case& c, const LaminateMesh& lm,
+                      const std::vector<std::array<double, 3>>& cmid, double tol)
+{
+  const auto& mesh = lm.mesh;
+  const bool beam = c.structure == Structure::beam;
   const int tdim = mesh->topology().dim(), fdim = tdim - 1;
   const dm::CellType cell_type = mesh->topology().cell_type();
-  const FormSet fs = forms_for(st.cell);
-  auto V = std::make_shared<FunctionSpace>(fem::create_functionspace(fs.residual_space, "v", mesh));
-  auto Sq =
-      std::make_shared<FunctionSpace>(fem::create_functionspace(fs.residual_space, "sigma", mesh));
-  auto Tq = std::make_shared<FunctionSpace>(
-      fem::create_functionspace(fs.jacobian_space, "tangent", mesh));
-  auto Td = std::make_shared<FunctionSpace>(
-      fem::create_functionspace(fs.residual_space, "traction", mesh));
-  auto u = std::make_shared<Function>(V);
-  auto sigma = std::make_shared<Function>(Sq);
-  auto tangent = std::make_shared<Function>(Tq);
-  auto traction = std::make_shared<Function>(Td);
-  u->name = "displacement";
-
   const std::int32_t ncells = mesh->topology().index_map(tdim)->size_local();
-  const auto& qdofmap = *Sq->dofmap();
-  const std::size_t nq = qdofmap.cell_dofs(0).size();
-  if (qdofmap.bs() != nv || Tq->dofmap()->bs() != nv * nv)
-    throw std::runtime_error(
-        fmt::format("fdem-screen: quadrature spaces of block size {} and {}, expected {} and {}",
-                    qdofmap.bs(), Tq->dofmap()->bs(), nv, nv * nv));
-
-  // Laws per ply, committed and trial states per point.
-  std::vector<PointLaw> laws;
-  for (const auto& p : c.plies)
-  {
-    const auto& m = c.materials.at(p.material);
-    const PlasticityOf* pl = c.plasticity_of(p.material);
-    PointLaw law = make_law(m, p.angle, pl ? pl->yield : 0.0, pl ? pl->hardening : 0.0, nv);
-    law.plastic = st.plasticity;
-    laws.push_back(law);
-  }
-  const std::size_t npts = static_cast<std::size_t>(ncells) * nq;
-  std::vector<PointState> state(npts), trial(npts);
-  std::vector<double> stress(npts * static_cast<std::size_t>(nv), 0.0);
-
-  // Cell geometry: centroids, volumes, z range.
-  const auto& xdofmap = mesh->geometry().dofmap();
   std::span<const double> xg = mesh->geometry().x();
-  const int zax = lm.normal_axis;
-  std::vector<double> cvol(static_cast<std::size_t>(ncells)), zlo(static_cast<std::size_t>(ncells)),
-      zhi(static_cast<std::size_t>(ncells));
-  std::vector<std::array<double, 3>> cmid(static_cast<std::size_t>(ncells));
-  for (std::int32_t ci = 0; ci < ncells; ++ci)
-  {
-    const auto nodes = xdofmap.links(ci);
-    const auto i = static_cast<std::size_t>(ci);
-    cvol[i] =
-        cell_measure(xg, nodes, cell_type) * (beam ? c.width : 1.0); // a beam's cells: area x width
-    std::array<double, 3> m{0, 0, 0};
-    zlo[i] = 1e300;
-    zhi[i] = -1e300;
-    for (auto n : nodes)
-    {
-      for (int d = 0; d < 3; ++d)
-        m[static_cast<std::size_t>(d)] +=
-            xg[3 * static_cast<std::size_t>(n) + static_cast<std::size_t>(d)];
-      const double z = xg[3 * static_cast<std::size_t>(n) + static_cast<std::size_t>(zax)];
-      zlo[i] = std::min(zlo[i], z);
-      zhi[i] = std::max(zhi[i], z);
-    }
-    for (auto& v : m)
-      v /= static_cast<double>(nodes.size());
-    cmid[i] = m;
-  }
-  const double tol = 1e-6 * std::max({c.length, c.width, c.thickness});
-
-  // Supports: one homogeneous condition per face and component.
-  mesh->topology_mutable().create_connectivity(fdim, tdim);
-  std::vector<std::shared_ptr<const fem::DirichletBC<double>>> bcs;
-  for (const auto& sp : c.supports)
-  {
-    const auto [axis, value] = face_plane(c, sp.face);
-    const auto facets = face_facets(*mesh, axis, value, tol);
-    for (int comp = 0; comp < 3; ++comp)
-    {
-      if (!sp.fixed[static_cast<std::size_t>(comp)])
-        continue;
-      const int mc = beam && comp == 2 ? 1 : comp;
-      auto Vc = V->sub({mc});
-      auto dofs = fem::locate_dofs_topological(*Vc, fdim, facets);
-      bcs.push_back(std::make_shared<fem::DirichletBC<double>>(0.0, std::move(dofs), Vc));
-    }
-  }
-
-  // Loads: each force is spread uniformly over its patch. A facet of the
-  // face takes the share of the force that its overlap with the patch has
-  // of the patch's (meshed) area, uniformly over the facet: the resultant
-  // is exact on any mesh, and a patch smaller than a cell loads the cells
-  // it touches. The overlap is sampled on a 16 x 16 grid of each facet
-  // (64 points on a beam's edges). Facets are tagged 1; the traction lives
-  // in the cell behind each facet.
   std::vector<std::int32_t> load_facets;
   // Per load, per cell: the traction of the load's force (unscaled: the
   // history's factor multiplies it).
@@ -512,6 +428,310 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
     v = allreduce_sum(comm, v);
   std::sort(load_facets.begin(), load_facets.end());
   load_facets.erase(std::unique(load_facets.begin(), load_facets.end()), load_facets.end());
+  return {std::move(load_facets), std::move(cell_traction), std::move(cell_facet), applied};
+}
+
+/// Marking (docs/screen.md): the seeds of every ply and interface,
+/// gathered on every rank, the region grown from them, and the result's
+/// region parts, volumes and peaks. Returns the marker and the seed flag of
+/// every local cell.
+std::pair<std::vector<double>, std::vector<double>>
+mark_region(MPI_Comm comm, const Case& c, const LaminateMesh& lm,
+            const std::vector<std::array<double, 3>>& cmid, const std::vector<double>& cvol,
+            const std::vector<double>& zlo, const std::vector<double>& zhi,
+            const std::vector<double>& hi, const std::vector<double>& vmi,
+            const std::vector<double>& csi, double tol, ScreenResult& res)
+{
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  const auto& st = c.screen;
+  const bool beam = c.structure == Structure::beam;
+  const std::size_t nc = hi.size();
+  auto wants = [&](Measure m)
+  { return std::find(st.measures.begin(), st.measures.end(), m) != st.measures.end(); };
+  const bool want_h = wants(Measure::hoffman), want_vm = wants(Measure::von_mises),
+             want_cs = wants(Measure::chang_springer);
+  // Seeds per ply and per interface, gathered on every rank.
+  const double thr = st.threshold;
+  const std::size_t nplies = c.plies.size();
+  const std::size_t nif = nplies - 1;
+  auto inplane = [&](std::size_t i) { return Point2{cmid[i][0], beam ? 0.0 : cmid[i][1]}; };
+  auto touches = [&](std::size_t i, std::size_t k)
+  {
+    const double z = c.plies[k].z1;
+    return std::abs(zlo[i] - z) < tol || std::abs(zhi[i] - z) < tol;
+  };
+  std::vector<std::vector<double>> ply_seed_xy(nplies), if_seed_xy(nif);
+  for (std::size_t i = 0; i < nc; ++i)
+  {
+    const auto j = static_cast<std::size_t>(lm.ply_of_cell[i]);
+    const Point2 p = inplane(i);
+    if ((want_h && hi[i] >= thr) || (want_vm && vmi[i] >= thr))
+    {
+      ply_seed_xy[j].push_back(p.x);
+      ply_seed_xy[j].push_back(p.y);
+    }
+    if (want_cs && csi[i] >= thr)
+      for (std::size_t k = (j > 0 ? j - 1 : 0); k < std::min(j + 1, nif); ++k)
+        if (touches(i, k))
+        {
+          if_seed_xy[k].push_back(p.x);
+          if_seed_xy[k].push_back(p.y);
+        }
+  }
+  std::vector<std::vector<Point2>> ply_seeds(nplies), if_seeds(nif);
+  for (std::size_t j = 0; j < nplies; ++j)
+    ply_seeds[j] = to_points(allgather(comm, ply_seed_xy[j]));
+  for (std::size_t k = 0; k < nif; ++k)
+    if_seeds[k] = to_points(allgather(comm, if_seed_xy[k]));
+
+  // Regions: a cell of ply j is marked within reach of the seeds of ply j
+  // or of the interfaces above and below it.
+  const double reach = st.margin + 0.5 * lm.cell_size;
+  std::vector<double> marker(nc, 0), seed(nc, 0);
+  std::vector<std::vector<double>> ply_marked_xy(nplies), if_marked_xy(nif);
+  std::vector<double> ply_marked_vol(nplies, 0), if_marked_vol(nif, 0);
+  std::vector<std::int64_t> ply_marked_n(nplies, 0), if_marked_n(nif, 0);
+  for (std::size_t j = 0; j < nplies; ++j)
+  {
+    std::vector<std::size_t> idx;
+    std::vector<Point2> pts;
+    for (std::size_t i = 0; i < nc; ++i)
+      if (static_cast<std::size_t>(lm.ply_of_cell[i]) == j)
+      {
+        idx.push_back(i);
+        pts.push_back(inplane(i));
+      }
+    const auto by_ply = within_reach(pts, ply_seeds[j], reach);
+    std::vector<char> by_below(pts.size(), 0), by_above(pts.size(), 0);
+    if (j > 0)
+      by_below = within_reach(pts, if_seeds[j - 1], reach);
+    if (j < nif)
+      by_above = within_reach(pts, if_seeds[j], reach);
+    for (std::size_t a = 0; a < idx.size(); ++a)
+    {
+      const std::size_t i = idx[a];
+      if ((want_h && hi[i] >= thr) || (want_vm && vmi[i] >= thr) || (want_cs && csi[i] >= thr))
+        seed[i] = 1;
+      if (by_ply[a] || by_below[a] || by_above[a])
+      {
+        marker[i] = 1;
+        ply_marked_xy[j].push_back(pts[a].x);
+        ply_marked_xy[j].push_back(pts[a].y);
+        ply_marked_vol[j] += cvol[i];
+        ++ply_marked_n[j];
+      }
+      // The interface region: the cells of the ply below it, within reach of its seeds.
+      if (j < nif && by_above[a] && touches(i, j))
+      {
+        if_marked_xy[j].push_back(pts[a].x);
+        if_marked_xy[j].push_back(pts[a].y);
+        if_marked_vol[j] += cvol[i];
+        ++if_marked_n[j];
+      }
+    }
+  }
+
+  // Reports
+  auto peak_where = [&](const std::vector<double>& v, const std::vector<char>& in)
+  {
+    struct
+    {
+      double v;
+      int r;
+    } mine{-1, rank}, best{};
+    std::size_t at = 0;
+    for (std::size_t i = 0; i < nc; ++i)
+      if (in[i] && v[i] > mine.v)
+      {
+        mine.v = v[i];
+        at = i;
+      }
+    MPI_Allreduce(&mine, &best, 1, MPI_DOUBLE_INT, MPI_MAXLOC, comm);
+    std::array<double, 3> w = mine.v >= 0 ? cmid[at] : std::array<double, 3>{0, 0, 0};
+    if (beam)
+      w = {w[0], 0.0, w[1]};
+    MPI_Bcast(w.data(), 3, MPI_DOUBLE, best.r, comm);
+    return std::pair{std::max(best.v, 0.0), w};
+  };
+  auto dedupe = [](std::vector<Point2> p)
+  {
+    for (auto& q : p)
+    {
+      q.x = std::round(q.x * 1e9) / 1e9;
+      q.y = std::round(q.y * 1e9) / 1e9;
+    }
+    std::sort(p.begin(), p.end(),
+              [](const Point2& l, const Point2& r) { return l.x != r.x ? l.x < r.x : l.y < r.y; });
+    p.erase(std::unique(p.begin(), p.end(),
+                        [](const Point2& l, const Point2& r) { return l.x == r.x && l.y == r.y; }),
+            p.end());
+    return p;
+  };
+  const double link = 1.5 * lm.cell_size;
+  // One ply's or interface's part of the region: its peak over the cells
+  // `in`, its seeds, and its marked cells gathered from every rank.
+  auto region_part = [&](std::size_t index, const std::vector<double>& values,
+                         const std::vector<char>& in, std::size_t seeds, std::int64_t marked,
+                         double marked_vol, const std::vector<double>& xy)
+  {
+    RegionPart rp;
+    rp.index = static_cast<int>(index);
+    std::tie(rp.peak, rp.where) = peak_where(values, in);
+    rp.seeds = static_cast<std::int64_t>(seeds);
+    rp.marked = allreduce_sum(comm, marked);
+    rp.marked_volume = allreduce_sum(comm, marked_vol);
+    rp.cells = dedupe(to_points(allgather(comm, xy)));
+    rp.boxes = cluster_boxes(rp.cells, link, 0.5 * lm.cell_size);
+    return rp;
+  };
+  for (std::size_t j = 0; j < nplies; ++j)
+  {
+    std::vector<char> in(nc, 0);
+    for (std::size_t i = 0; i < nc; ++i)
+      in[i] = static_cast<std::size_t>(lm.ply_of_cell[i]) == j;
+    res.plies.push_back(region_part(j, want_vm && !want_h ? vmi : hi, in, ply_seeds[j].size(),
+                                    ply_marked_n[j], ply_marked_vol[j], ply_marked_xy[j]));
+  }
+  for (std::size_t k = 0; k < nif; ++k)
+  {
+    std::vector<char> in(nc, 0);
+    for (std::size_t i = 0; i < nc; ++i)
+      in[i] = touches(i, k);
+    res.interfaces.push_back(region_part(k, csi, in, if_seeds[k].size(), if_marked_n[k],
+                                         if_marked_vol[k], if_marked_xy[k]));
+  }
+  double vol = 0, mvol = 0;
+  std::int64_t nmarked = 0;
+  for (std::size_t i = 0; i < nc; ++i)
+  {
+    vol += cvol[i];
+    if (marker[i] > 0)
+    {
+      mvol += cvol[i];
+      ++nmarked;
+    }
+  }
+  res.volume = allreduce_sum(comm, vol);
+  res.marked_volume = allreduce_sum(comm, mvol);
+  res.cells_marked = allreduce_sum(comm, nmarked);
+  auto local_max = [](const std::vector<double>& v)
+  { return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()); };
+  res.peak_hoffman = allreduce_max(comm, local_max(hi));
+  res.peak_von_mises = allreduce_max(comm, local_max(vmi));
+  res.peak_chang_springer = allreduce_max(comm, local_max(csi));
+  return {std::move(marker), std::move(seed)};
+}
+
+} // namespace
+
+ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
+{
+  const auto t_start = std::chrono::steady_clock::now();
+  int rank = 0, nranks = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &nranks);
+  const bool talk = opt.verbose && rank == 0;
+  const bool beam = c.structure == Structure::beam;
+  const int nv = beam ? 3 : 6; // Voigt size
+  const int gdim = beam ? 2 : 3;
+  const auto& st = c.screen;
+
+  // Mesh, spaces, functions
+  LaminateMesh lm = build_mesh(comm, c);
+  auto mesh = lm.mesh;
+  const int tdim = mesh->topology().dim(), fdim = tdim - 1;
+  const dm::CellType cell_type = mesh->topology().cell_type();
+  const FormSet fs = forms_for(st.cell);
+  auto V = std::make_shared<FunctionSpace>(fem::create_functionspace(fs.residual_space, "v", mesh));
+  auto Sq =
+      std::make_shared<FunctionSpace>(fem::create_functionspace(fs.residual_space, "sigma", mesh));
+  auto Tq = std::make_shared<FunctionSpace>(
+      fem::create_functionspace(fs.jacobian_space, "tangent", mesh));
+  auto Td = std::make_shared<FunctionSpace>(
+      fem::create_functionspace(fs.residual_space, "traction", mesh));
+  auto u = std::make_shared<Function>(V);
+  auto sigma = std::make_shared<Function>(Sq);
+  auto tangent = std::make_shared<Function>(Tq);
+  auto traction = std::make_shared<Function>(Td);
+  u->name = "displacement";
+
+  const std::int32_t ncells = mesh->topology().index_map(tdim)->size_local();
+  const auto& qdofmap = *Sq->dofmap();
+  const std::size_t nq = qdofmap.cell_dofs(0).size();
+  if (qdofmap.bs() != nv || Tq->dofmap()->bs() != nv * nv)
+    throw std::runtime_error(
+        fmt::format("fdem-screen: quadrature spaces of block size {} and {}, expected {} and {}",
+                    qdofmap.bs(), Tq->dofmap()->bs(), nv, nv * nv));
+
+  // Laws per ply, committed and trial states per point.
+  std::vector<PointLaw> laws;
+  for (const auto& p : c.plies)
+  {
+    const auto& m = c.materials.at(p.material);
+    const PlasticityOf* pl = c.plasticity_of(p.material);
+    PointLaw law = make_law(m, p.angle, pl ? pl->yield : 0.0, pl ? pl->hardening : 0.0, nv);
+    law.plastic = st.plasticity;
+    laws.push_back(law);
+  }
+  const std::size_t npts = static_cast<std::size_t>(ncells) * nq;
+  std::vector<PointState> state(npts), trial(npts);
+  std::vector<double> stress(npts * static_cast<std::size_t>(nv), 0.0);
+
+  // Cell geometry: centroids, volumes, z range.
+  const auto& xdofmap = mesh->geometry().dofmap();
+  std::span<const double> xg = mesh->geometry().x();
+  const int zax = lm.normal_axis;
+  std::vector<double> cvol(static_cast<std::size_t>(ncells)), zlo(static_cast<std::size_t>(ncells)),
+      zhi(static_cast<std::size_t>(ncells));
+  std::vector<std::array<double, 3>> cmid(static_cast<std::size_t>(ncells));
+  for (std::int32_t ci = 0; ci < ncells; ++ci)
+  {
+    const auto nodes = xdofmap.links(ci);
+    const auto i = static_cast<std::size_t>(ci);
+    cvol[i] =
+        cell_measure(xg, nodes, cell_type) * (beam ? c.width : 1.0); // a beam's cells: area x width
+    std::array<double, 3> m{0, 0, 0};
+    zlo[i] = 1e300;
+    zhi[i] = -1e300;
+    for (auto n : nodes)
+    {
+      for (int d = 0; d < 3; ++d)
+        m[static_cast<std::size_t>(d)] +=
+            xg[3 * static_cast<std::size_t>(n) + static_cast<std::size_t>(d)];
+      const double z = xg[3 * static_cast<std::size_t>(n) + static_cast<std::size_t>(zax)];
+      zlo[i] = std::min(zlo[i], z);
+      zhi[i] = std::max(zhi[i], z);
+    }
+    for (auto& v : m)
+      v /= static_cast<double>(nodes.size());
+    cmid[i] = m;
+  }
+  const double tol = 1e-6 * std::max({c.length, c.width, c.thickness});
+
+  // Supports: one homogeneous condition per face and component.
+  mesh->topology_mutable().create_connectivity(fdim, tdim);
+  std::vector<std::shared_ptr<const fem::DirichletBC<double>>> bcs;
+  for (const auto& sp : c.supports)
+  {
+    const auto [axis, value] = face_plane(c, sp.face);
+    const auto facets = face_facets(*mesh, axis, value, tol);
+    for (int comp = 0; comp < 3; ++comp)
+    {
+      if (!sp.fixed[static_cast<std::size_t>(comp)])
+        continue;
+      const int mc = beam && comp == 2 ? 1 : comp;
+      auto Vc = V->sub({mc});
+      auto dofs = fem::locate_dofs_topological(*Vc, fdim, facets);
+      bcs.push_back(std::make_shared<fem::DirichletBC<double>>(0.0, std::move(dofs), Vc));
+    }
+  }
+
+  LoadField loads = build_loads(comm, c, lm, cmid, tol);
+  const auto& load_facets = loads.facets;
+  const auto& cell_traction = loads.traction;
+  const auto& cell_facet = loads.cell_facet;
+  const std::array<double, 3> applied = loads.applied;
   auto facet_tags = std::make_shared<dm::MeshTags<std::int32_t>>(
       mesh, fdim, std::vector<std::int32_t>(load_facets),
       std::vector<std::int32_t>(load_facets.size(), 1));
@@ -825,12 +1045,6 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
 
   // The indices of every cell, the largest over its points, and their
   // envelope over the steps (what the marking uses).
-  const bool want_h =
-      std::find(st.measures.begin(), st.measures.end(), Measure::hoffman) != st.measures.end();
-  const bool want_vm =
-      std::find(st.measures.begin(), st.measures.end(), Measure::von_mises) != st.measures.end();
-  const bool want_cs = std::find(st.measures.begin(), st.measures.end(), Measure::chang_springer) !=
-                       st.measures.end();
   const std::size_t nc = static_cast<std::size_t>(ncells);
   std::vector<double> hi(nc, 0), vmi(nc, 0), csi(nc, 0), kap(nc, 0);
   auto envelope_indices = [&](StepRecord& rec)
@@ -1112,173 +1326,8 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
                "factorisation(s))\n",
                t_points, t_residual, t_jacobian, t_solve, factorisations);
 
-  // Seeds per ply and per interface, gathered on every rank.
-  const double thr = st.threshold;
-  const std::size_t nplies = c.plies.size();
-  const std::size_t nif = nplies - 1;
-  auto inplane = [&](std::size_t i) { return Point2{cmid[i][0], beam ? 0.0 : cmid[i][1]}; };
-  auto touches = [&](std::size_t i, std::size_t k)
-  {
-    const double z = c.plies[k].z1;
-    return std::abs(zlo[i] - z) < tol || std::abs(zhi[i] - z) < tol;
-  };
-  std::vector<std::vector<double>> ply_seed_xy(nplies), if_seed_xy(nif);
-  for (std::size_t i = 0; i < nc; ++i)
-  {
-    const auto j = static_cast<std::size_t>(lm.ply_of_cell[i]);
-    const Point2 p = inplane(i);
-    if ((want_h && hi[i] >= thr) || (want_vm && vmi[i] >= thr))
-    {
-      ply_seed_xy[j].push_back(p.x);
-      ply_seed_xy[j].push_back(p.y);
-    }
-    if (want_cs && csi[i] >= thr)
-      for (std::size_t k = (j > 0 ? j - 1 : 0); k < std::min(j + 1, nif); ++k)
-        if (touches(i, k))
-        {
-          if_seed_xy[k].push_back(p.x);
-          if_seed_xy[k].push_back(p.y);
-        }
-  }
-  std::vector<std::vector<Point2>> ply_seeds(nplies), if_seeds(nif);
-  for (std::size_t j = 0; j < nplies; ++j)
-    ply_seeds[j] = to_points(allgather(comm, ply_seed_xy[j]));
-  for (std::size_t k = 0; k < nif; ++k)
-    if_seeds[k] = to_points(allgather(comm, if_seed_xy[k]));
-
-  // Regions: a cell of ply j is marked within reach of the seeds of ply j
-  // or of the interfaces above and below it.
-  const double reach = st.margin + 0.5 * lm.cell_size;
-  std::vector<double> marker(nc, 0), seed(nc, 0);
-  std::vector<std::vector<double>> ply_marked_xy(nplies), if_marked_xy(nif);
-  std::vector<double> ply_marked_vol(nplies, 0), if_marked_vol(nif, 0);
-  std::vector<std::int64_t> ply_marked_n(nplies, 0), if_marked_n(nif, 0);
-  for (std::size_t j = 0; j < nplies; ++j)
-  {
-    std::vector<std::size_t> idx;
-    std::vector<Point2> pts;
-    for (std::size_t i = 0; i < nc; ++i)
-      if (static_cast<std::size_t>(lm.ply_of_cell[i]) == j)
-      {
-        idx.push_back(i);
-        pts.push_back(inplane(i));
-      }
-    const auto by_ply = within_reach(pts, ply_seeds[j], reach);
-    std::vector<char> by_below(pts.size(), 0), by_above(pts.size(), 0);
-    if (j > 0)
-      by_below = within_reach(pts, if_seeds[j - 1], reach);
-    if (j < nif)
-      by_above = within_reach(pts, if_seeds[j], reach);
-    for (std::size_t a = 0; a < idx.size(); ++a)
-    {
-      const std::size_t i = idx[a];
-      if ((want_h && hi[i] >= thr) || (want_vm && vmi[i] >= thr) || (want_cs && csi[i] >= thr))
-        seed[i] = 1;
-      if (by_ply[a] || by_below[a] || by_above[a])
-      {
-        marker[i] = 1;
-        ply_marked_xy[j].push_back(pts[a].x);
-        ply_marked_xy[j].push_back(pts[a].y);
-        ply_marked_vol[j] += cvol[i];
-        ++ply_marked_n[j];
-      }
-      // The interface region: the cells of the ply below it, within reach of its seeds.
-      if (j < nif && by_above[a] && touches(i, j))
-      {
-        if_marked_xy[j].push_back(pts[a].x);
-        if_marked_xy[j].push_back(pts[a].y);
-        if_marked_vol[j] += cvol[i];
-        ++if_marked_n[j];
-      }
-    }
-  }
-
-  // Reports
-  auto peak_where = [&](const std::vector<double>& v, const std::vector<char>& in)
-  {
-    struct
-    {
-      double v;
-      int r;
-    } mine{-1, rank}, best{};
-    std::size_t at = 0;
-    for (std::size_t i = 0; i < nc; ++i)
-      if (in[i] && v[i] > mine.v)
-      {
-        mine.v = v[i];
-        at = i;
-      }
-    MPI_Allreduce(&mine, &best, 1, MPI_DOUBLE_INT, MPI_MAXLOC, comm);
-    std::array<double, 3> w = mine.v >= 0 ? cmid[at] : std::array<double, 3>{0, 0, 0};
-    if (beam)
-      w = {w[0], 0.0, w[1]};
-    MPI_Bcast(w.data(), 3, MPI_DOUBLE, best.r, comm);
-    return std::pair{std::max(best.v, 0.0), w};
-  };
-  auto dedupe = [](std::vector<Point2> p)
-  {
-    for (auto& q : p)
-    {
-      q.x = std::round(q.x * 1e9) / 1e9;
-      q.y = std::round(q.y * 1e9) / 1e9;
-    }
-    std::sort(p.begin(), p.end(),
-              [](const Point2& l, const Point2& r) { return l.x != r.x ? l.x < r.x : l.y < r.y; });
-    p.erase(std::unique(p.begin(), p.end(),
-                        [](const Point2& l, const Point2& r) { return l.x == r.x && l.y == r.y; }),
-            p.end());
-    return p;
-  };
-  const double link = 1.5 * lm.cell_size;
-  // One ply's or interface's part of the region: its peak over the cells
-  // `in`, its seeds, and its marked cells gathered from every rank.
-  auto region_part = [&](std::size_t index, const std::vector<double>& values,
-                         const std::vector<char>& in, std::size_t seeds, std::int64_t marked,
-                         double marked_vol, const std::vector<double>& xy)
-  {
-    RegionPart rp;
-    rp.index = static_cast<int>(index);
-    std::tie(rp.peak, rp.where) = peak_where(values, in);
-    rp.seeds = static_cast<std::int64_t>(seeds);
-    rp.marked = allreduce_sum(comm, marked);
-    rp.marked_volume = allreduce_sum(comm, marked_vol);
-    rp.cells = dedupe(to_points(allgather(comm, xy)));
-    rp.boxes = cluster_boxes(rp.cells, link, 0.5 * lm.cell_size);
-    return rp;
-  };
-  for (std::size_t j = 0; j < nplies; ++j)
-  {
-    std::vector<char> in(nc, 0);
-    for (std::size_t i = 0; i < nc; ++i)
-      in[i] = static_cast<std::size_t>(lm.ply_of_cell[i]) == j;
-    res.plies.push_back(region_part(j, want_vm && !want_h ? vmi : hi, in, ply_seeds[j].size(),
-                                    ply_marked_n[j], ply_marked_vol[j], ply_marked_xy[j]));
-  }
-  for (std::size_t k = 0; k < nif; ++k)
-  {
-    std::vector<char> in(nc, 0);
-    for (std::size_t i = 0; i < nc; ++i)
-      in[i] = touches(i, k);
-    res.interfaces.push_back(region_part(k, csi, in, if_seeds[k].size(), if_marked_n[k],
-                                         if_marked_vol[k], if_marked_xy[k]));
-  }
-  double vol = 0, mvol = 0;
-  std::int64_t nmarked = 0;
-  for (std::size_t i = 0; i < nc; ++i)
-  {
-    vol += cvol[i];
-    if (marker[i] > 0)
-    {
-      mvol += cvol[i];
-      ++nmarked;
-    }
-  }
-  res.volume = allreduce_sum(comm, vol);
-  res.marked_volume = allreduce_sum(comm, mvol);
-  res.cells_marked = allreduce_sum(comm, nmarked);
-  res.peak_hoffman = allreduce_max(comm, *std::max_element(hi.begin(), hi.end()));
-  res.peak_von_mises = allreduce_max(comm, *std::max_element(vmi.begin(), vmi.end()));
-  res.peak_chang_springer = allreduce_max(comm, *std::max_element(csi.begin(), csi.end()));
+  const auto [marker, seed] =
+      mark_region(comm, c, lm, cmid, cvol, zlo, zhi, hi, vmi, csi, tol, res);
   res.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   res.summary = summary_text(c, res);
 
