@@ -1359,7 +1359,9 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
     write_cells("seed", seed);
     write_cells("marker", marker);
     // The region as cell tags (dolfinx MeshTags, a grid of its own): the
-    // marked cells, tagged with their ply number from 1.
+    // marked cells, tagged with their ply number from 1. Only when some
+    // cell is marked: HDF5's collective write of an empty set fails.
+    if (res.cells_marked > 0)
     {
       std::vector<std::int32_t> cells, values;
       for (std::int32_t ci = 0; ci < ncells; ++ci)

@@ -49,6 +49,10 @@ if(FDEM_HAVE_SCREEN)
     ARGS ${_screen_data}/clamped_plate.toml --out ${_screen_out}/serial --quiet
     CLEAN ${_screen_out}/serial FIXTURE screen_serial)
   if(FDEM_MPIEXEC)
+    fdem_screen_cli_test(newmark_mpi2 0 ".*"
+      PREFIX ${FDEM_MPIEXEC} -n 2 --bind-to none
+      ARGS ${_screen_data}/newmark_bar.toml --out ${_screen_out}/newmark_mpi2 --quiet
+      CLEAN ${_screen_out}/newmark_mpi2 FIXTURE screen_newmark_mpi2)
     fdem_screen_cli_test(mpi2 0 ".*"
       PREFIX ${FDEM_MPIEXEC} -n 2 --bind-to none
       ARGS ${_screen_data}/clamped_plate.toml --out ${_screen_out}/mpi2 --quiet
@@ -67,6 +71,9 @@ if(FDEM_HAVE_SCREEN)
       add_test(NAME cli.screen_mpi2_outputs
                COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_screen_outputs.py ${_screen_out}/mpi2 3)
       set_tests_properties(cli.screen_mpi2_outputs PROPERTIES LABELS cli FIXTURES_REQUIRED screen_mpi2)
+      add_test(NAME cli.screen_newmark_mpi2_outputs
+               COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_screen_outputs.py ${_screen_out}/newmark_mpi2 1)
+      set_tests_properties(cli.screen_newmark_mpi2_outputs PROPERTIES LABELS cli FIXTURES_REQUIRED screen_newmark_mpi2)
       add_test(NAME cli.screen_mpi2_same_marked_set
                COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/compare_regions.py
                        ${_screen_out}/serial/region.json ${_screen_out}/mpi2/region.json)

@@ -79,10 +79,13 @@ def main():
                 fail(f"ply {j}: cell ({x}, {y}) lies in none of its boxes")
     # The region as cell tags (a MeshTags grid "region": ply + 1 per marked cell).
     grid = next((g for g in tree.iter("Grid") if g.get("Name") == "region"), None)
+    if grid is None and marker.sum() > 0:
+        fail("no MeshTags grid 'region' in screen.xdmf although cells are marked")
     if grid is None:
-        fail("no MeshTags grid 'region' in screen.xdmf")
-    tag_path = grid.find("Attribute").find("DataItem").text.strip().split(":")[1]
-    tags = np.asarray(h5[tag_path]).ravel()
+        tags = np.zeros(0)
+    else:
+        tag_path = grid.find("Attribute").find("DataItem").text.strip().split(":")[1]
+        tags = np.asarray(h5[tag_path]).ravel()
     if tags.size != int(marker.sum()):
         fail(f"region tags {tags.size} cells, the marker {int(marker.sum())}")
     for j, p in enumerate(region["plies"]):
