@@ -141,17 +141,6 @@ std::vector<Point2> to_points(const std::vector<double>& xy)
   return p;
 }
 
-/// The owned part of a la::Vector: its squared norm, summed over ranks.
-double norm(MPI_Comm comm, const dolfinx::la::Vector<double>& v)
-{
-  const std::size_t n = static_cast<std::size_t>(v.map()->size_local() * v.bs());
-  const auto a = v.array();
-  double s = 0;
-  for (std::size_t i = 0; i < n; ++i)
-    s += a[i] * a[i];
-  return std::sqrt(allreduce_sum(comm, s));
-}
-
 /// Facets of the box face "x0" ... "z1" (all their vertices on it).
 std::vector<std::int32_t>
 face_facets(const dm::Mesh& mesh, int axis, double value, double tol,
@@ -949,7 +938,7 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
     std::fill(sx.begin(), sx.end(), 0.0);
   }
   assemble_residual();
-  const double fref = norm(comm, b);
+  const double fref = dolfinx::la::norm(b);
   if (!(fref > 0))
     throw InputError(
         fmt::format("{}: the loads give no force on the free degrees of freedom (every loaded "
@@ -957,7 +946,8 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
                     c.file.string()));
 
   // Probes: the nearest dof of V (owned), its owner rank.
-  const std::vector<double> dofx = V->tabulate_dof_coordinates(false);
+  const std::vector<double> dofx =
+      opt.probes.empty() ? std::vector<double>() : V->tabulate_dof_coordinates(false);
   const std::int32_t nowned = imap->size_local();
   struct ProbeAt
   {
@@ -1148,7 +1138,7 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
       assemble_residual();
       if (dynamic)
         inertia_residual();
-      rnorm = norm(comm, b) / fref;
+      rnorm = dolfinx::la::norm(b) / fref;
       t_residual += secs(t0, clock());
       if (!std::isfinite(rnorm))
         throw std::runtime_error(
@@ -1304,12 +1294,7 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
         auto ac = acc.mutable_array();
         std::copy(vn.array().begin(), vn.array().end(), ac.begin());
         MatMult(M->mat(), acc_p, Macc_p);
-        double ke = 0;
-        const auto ma = Macc.array();
-        const auto vv = vn.array();
-        for (std::size_t k = 0; k < nlocal; ++k)
-          ke += 0.5 * vv[k] * ma[k];
-        rec.kinetic_energy = allreduce_sum(comm, ke) * (beam ? c.width : 1.0);
+        rec.kinetic_energy = 0.5 * dolfinx::la::inner_product(vn, Macc) * (beam ? c.width : 1.0);
       }
       finish_step(rec, step, t);
     }

@@ -58,7 +58,7 @@ PointResult return_map_n(const PointLaw& law, const double* eps_in, const PointS
     return res;
   }
   res.plastic = true;
-  const Mat S = C.inverse();
+  const Mat S = Eigen::Map<const Mat>(law.S.data());
   const Vec e_el_tr = eps - ep_n;
   // Unknowns x = [s, dlambda, kappa]; residuals
   //   r1 = S s - (eps - eps_p,n) + dl n,   n = P s + sbar p
@@ -314,6 +314,14 @@ PointLaw make_law(const material::ElasticMaterial& m, double angle_deg, double y
         law.P[static_cast<std::size_t>(i * 3 + j)] = P3(i, j);
       }
     }
+  }
+  // The compliance, once per law rather than once per plastic return.
+  if (n == 6)
+    Eigen::Map<M6>(law.S.data()) = Eigen::Map<const M6>(law.C.data()).inverse();
+  else
+  {
+    using M3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+    Eigen::Map<M3>(law.S.data()) = Eigen::Map<const M3>(law.C.data()).inverse();
   }
   return law;
 }

@@ -35,6 +35,7 @@ struct PointLaw
 {
   int n = 6;                  ///< Voigt size: 6 (3D) or 3 (plane stress)
   std::array<double, 36> C{}; ///< stiffness, n x n row-major
+  std::array<double, 36> S{}; ///< compliance C^-1 (for the plastic return)
   std::array<double, 36> P{}; ///< Hoffman quadratic part, n x n
   std::array<double, 6> p{};  ///< Hoffman linear part
   double f_ref = 1;           ///< reference strength, MPa

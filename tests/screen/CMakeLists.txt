@@ -21,10 +21,7 @@ if(FDEM_HAVE_SCREEN)
 
   function(fdem_screen_cli_test name code regex)
     cmake_parse_arguments(ARG "" "CLEAN;FIXTURE;TIMEOUT" "ARGS;PREFIX" ${ARGN})
-    set(cmd "${ARG_PREFIX};$<TARGET_FILE:fdem_screen_cli>;${ARG_ARGS}")
-    if(NOT ARG_PREFIX)
-      set(cmd "$<TARGET_FILE:fdem_screen_cli>;${ARG_ARGS}")
-    endif()
+    set(cmd ${ARG_PREFIX} "$<TARGET_FILE:fdem_screen_cli>" ${ARG_ARGS})
     set(extra "")
     if(ARG_CLEAN)
       list(APPEND extra "-DCLEAN_DIR=${ARG_CLEAN}")
@@ -61,19 +58,17 @@ if(FDEM_HAVE_SCREEN)
   execute_process(COMMAND ${FDEM_TEST_PYTHON} -c "import h5py, numpy"
                   RESULT_VARIABLE _screen_py_ok OUTPUT_QUIET ERROR_QUIET)
   if(_screen_py_ok EQUAL 0)
-    add_test(NAME cli.screen_plate_case_outputs
-             COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_screen_outputs.py ${_screen_out}/plate_case 5)
-    set_tests_properties(cli.screen_plate_case_outputs PROPERTIES LABELS cli FIXTURES_REQUIRED screen_plate_case)
-    add_test(NAME cli.screen_serial_outputs
-             COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_screen_outputs.py ${_screen_out}/serial 3)
-    set_tests_properties(cli.screen_serial_outputs PROPERTIES LABELS cli FIXTURES_REQUIRED screen_serial)
+    # check_screen_outputs.py on the folder of the test that sets up FIXTURE.
+    function(fdem_screen_output_check name dir plies fixture)
+      add_test(NAME cli.screen_${name}_outputs
+               COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_screen_outputs.py ${dir} ${plies})
+      set_tests_properties(cli.screen_${name}_outputs PROPERTIES LABELS cli FIXTURES_REQUIRED ${fixture})
+    endfunction()
+    fdem_screen_output_check(plate_case ${_screen_out}/plate_case 5 screen_plate_case)
+    fdem_screen_output_check(serial ${_screen_out}/serial 3 screen_serial)
     if(FDEM_MPIEXEC)
-      add_test(NAME cli.screen_mpi2_outputs
-               COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_screen_outputs.py ${_screen_out}/mpi2 3)
-      set_tests_properties(cli.screen_mpi2_outputs PROPERTIES LABELS cli FIXTURES_REQUIRED screen_mpi2)
-      add_test(NAME cli.screen_newmark_mpi2_outputs
-               COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_screen_outputs.py ${_screen_out}/newmark_mpi2 1)
-      set_tests_properties(cli.screen_newmark_mpi2_outputs PROPERTIES LABELS cli FIXTURES_REQUIRED screen_newmark_mpi2)
+      fdem_screen_output_check(mpi2 ${_screen_out}/mpi2 3 screen_mpi2)
+      fdem_screen_output_check(newmark_mpi2 ${_screen_out}/newmark_mpi2 1 screen_newmark_mpi2)
       add_test(NAME cli.screen_mpi2_same_marked_set
                COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/compare_regions.py
                        ${_screen_out}/serial/region.json ${_screen_out}/mpi2/region.json)

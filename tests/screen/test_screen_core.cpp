@@ -65,6 +65,23 @@ double uniaxial(const PointLaw& law, double exx, PointState& st, double lateral[
   return sig[0];
 }
 
+/// Strain-driven uniaxial stress up to `reach` times the yield strain in
+/// `steps` steps: sigma against the bilinear closed form sigma = E eps,
+/// then Y + E H / (E + H) (eps - Y / E), to `tol` Y.
+void expect_uniaxial_curve(const PointLaw& law, double E, double Y, double H, double reach,
+                           int steps, double tol)
+{
+  PointState st;
+  double lat[5] = {0, 0, 0, 0, 0};
+  for (int i = 1; i <= steps; ++i)
+  {
+    const double e = reach * Y / E * i / steps;
+    const double s = uniaxial(law, e, st, lat);
+    const double want = e <= Y / E ? E * e : Y + E * H / (E + H) * (e - Y / E);
+    EXPECT_NEAR(s, want, tol * Y) << "n " << law.n << " eps " << e;
+  }
+}
+
 std::filesystem::path write_case(const std::string& name, const std::string& text)
 {
   const auto dir = std::filesystem::temp_directory_path() / "fdem_screen_core";
@@ -139,18 +156,7 @@ TEST(ScreenMaterialPoint, VonMisesUniaxialCurve)
   const auto al = lib("aluminium");
   const double sy = 100.0, H = 2000.0, E = al.E1;
   for (int n : {6, 3})
-  {
-    const PointLaw law = make_law(al, 0.0, sy, H, n);
-    PointState st;
-    double lat[5] = {0, 0, 0, 0, 0};
-    for (int i = 1; i <= 40; ++i)
-    {
-      const double e = 4.0 * sy / E * i / 40;
-      const double s = uniaxial(law, e, st, lat);
-      const double want = e <= sy / E ? E * e : sy + E * H / (E + H) * (e - sy / E);
-      EXPECT_NEAR(s, want, 1e-8 * sy) << "n " << n << " eps " << e;
-    }
-  }
+    expect_uniaxial_curve(make_law(al, 0.0, sy, H, n), E, sy, H, 4.0, 40, 1e-8);
 }
 
 // An orthotropic ply loaded across its fibres (90 deg ply, stress along
@@ -159,21 +165,9 @@ TEST(ScreenMaterialPoint, HoffmanTransverseUniaxialCurve)
 {
   const auto t800 = lib("T800/P2302-19");
   const double Yt = t800.strength.Yt, H = 1000.0;
+  // The transverse modulus in uniaxial stress (plane-stress or 3D): E2.
   for (int n : {6, 3})
-  {
-    const PointLaw law = make_law(t800, 90.0, 0, H, n);
-    PointState st;
-    double lat[5] = {0, 0, 0, 0, 0};
-    // The transverse modulus in uniaxial stress (plane-stress or 3D): E2.
-    const double E = t800.E2;
-    for (int i = 1; i <= 30; ++i)
-    {
-      const double e = 3.0 * Yt / E * i / 30;
-      const double s = uniaxial(law, e, st, lat);
-      const double want = e <= Yt / E ? E * e : Yt + E * H / (E + H) * (e - Yt / E);
-      EXPECT_NEAR(s, want, 1e-7 * Yt) << "n " << n << " eps " << e;
-    }
-  }
+    expect_uniaxial_curve(make_law(t800, 90.0, 0, H, n), t800.E2, Yt, H, 3.0, 30, 1e-7);
 }
 
 // The consistent tangent is the derivative of the returned stress:
