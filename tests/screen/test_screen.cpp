@@ -503,8 +503,14 @@ TEST(ScreenMarking, ThresholdAndMargin)
   const auto base = run(case_from("markm0", plate_marking_case(0.5 * peak, 0.0)));
   const auto grown = run(case_from("markm1", plate_marking_case(0.5 * peak, 4.0)));
   EXPECT_GT(grown.cells_marked, base.cells_marked);
-  // The largest index is near the load or the clamped edges' middles.
-  EXPECT_GT(r0.plies.size(), 0u);
+  // The largest Hoffman index sits under the load (4 x 4 mm at the centre),
+  // in the bottom ply (transverse tension under bending).
+  const auto top =
+      std::max_element(r0.plies.begin(), r0.plies.end(),
+                       [](const RegionPart& a, const RegionPart& b) { return a.peak < b.peak; });
+  EXPECT_EQ(top->index, 0);
+  EXPECT_LT(std::hypot(top->where[0] - 20.0, top->where[1] - 20.0), 4.0)
+      << top->where[0] << ", " << top->where[1];
 }
 
 namespace
