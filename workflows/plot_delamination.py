@@ -5,10 +5,12 @@
 
 Reads DIR/dcb_layers*.csv and DIR/enf_layers*.csv (written by the test
 programs test_verification_delamination[_long]: columns t_s, delta_mm,
-load_N, crack_mm, load_theory_N) and writes DIR/dcb.png and DIR/enf.png:
-the load-opening (load-deflection) curve of every mesh with the beam-theory
-curve, and the crack length against the opening. Exits non-zero when a
-specimen has no curve.
+load_N, crack_mm, fracture_Nmm, load_theory_N, and for the ENF
+load_corrected_N) and
+writes DIR/dcb.png and DIR/enf.png: the load-opening (load-deflection)
+curve of every mesh with the beam-theory curve (ENF: also corrected beam
+theory, crack length a + 0.42 chi h), and the crack length against the
+opening. Exits non-zero when a specimen has no curve.
 """
 import csv
 import glob
@@ -43,8 +45,11 @@ def plot(folder, specimen, title, xlabel):
         ax.plot(c["delta_mm"], c["load_N"], lw=0.9, label=f"fdem, {layers} cells per arm")
         axc.plot(c["delta_mm"], c["crack_mm"], lw=0.9, label=f"{layers} cells per arm")
         if theory is None or len(c["delta_mm"]) > len(theory[0]):
-            theory = (c["delta_mm"], c["load_theory_N"])
+            theory = (c["delta_mm"], c["load_theory_N"], c.get("load_corrected_N"))
     ax.plot(theory[0], theory[1], "k--", lw=1.3, label="beam theory")
+    if theory[2] is not None:
+        ax.plot(theory[0], theory[2], "k:", lw=1.3,
+                label="corrected beam theory (a + 0.42 chi h)")
     ax.set_xlabel(xlabel)
     ax.set_ylabel("load (N)")
     ax.set_title(title)

@@ -5,7 +5,8 @@ fdem_add_gtest(test_verification_cantilever SOURCES test_cantilever_vibration.cp
   LABELS verification)
 # DCB and ENF against beam theory: curves (CSV) into build/verification,
 # drawn as PNG by verification_delamination_plots. The third mesh of each
-# study runs with the label "long" (only: see fdem_add_gtest).
+# study runs with the label "long", with the second for the convergence
+# from 6 to 8 cells (only one label: see fdem_add_gtest).
 set(FDEM_VERIFICATION_OUT ${PROJECT_BINARY_DIR}/verification)
 fdem_add_gtest(test_verification_delamination
   SOURCES test_delamination.cpp delamination_support.cpp LABELS verification
@@ -13,8 +14,13 @@ fdem_add_gtest(test_verification_delamination
              FIXTURES_SETUP delamination_curves)
 fdem_add_gtest(test_verification_delamination_long
   SOURCES test_delamination.cpp delamination_support.cpp LABELS long
-  DEFINITIONS FDEM_LONG_VERIFICATION
+  DEFINITIONS FDEM_LONG_VERIFICATION TIMEOUT 2400
   PROPERTIES ENVIRONMENT FDEM_VERIFICATION_OUT=${FDEM_VERIFICATION_OUT})
+# The ENF with one parameter changed (not a test): the study behind the
+# explanation of the ENF peak in docs/verification.md.
+add_executable(delamination_study delamination_study.cpp delamination_support.cpp)
+target_link_libraries(delamination_study PRIVATE fdem::fdem CLI11::CLI11)
+target_include_directories(delamination_study PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 find_program(FDEM_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(FDEM_SYSTEM_PYTHON)
   add_test(NAME verification_delamination_plots

@@ -21,6 +21,23 @@ material::ElasticMaterial as4_peek()
   return mat;
 }
 
+double williams_chi()
+{
+  const auto mat = as4_peek();
+  const double Gamma = 1.18 * std::sqrt(mat.E1 * mat.E2) / mat.G13;
+  const double r = Gamma / (1 + Gamma);
+  return std::sqrt(mat.E1 / (11 * mat.G13) * (3 - 2 * r * r));
+}
+
+void EnergyErrorMonitor::update(const solver::ExplicitSolver& solver)
+{
+  if (solver.station_step() < energy_error_from_station)
+    return;
+  const double e = solver.energies().error();
+  if (!(e <= max)) // also a NaN
+    max = e, time = solver.station_time();
+}
+
 double Curve::peak_load() const
 {
   return load.empty() ? 0.0 : *std::max_element(load.begin(), load.end());
@@ -62,14 +79,21 @@ double Curve::load_at(double d) const
 }
 
 void write_curve(const std::filesystem::path& file, const Curve& c,
-                 const std::function<double(double)>& theory)
+                 const std::function<double(double)>& theory,
+                 const std::function<double(double)>& corrected)
 {
   std::filesystem::create_directories(file.parent_path());
   io::AtomicTextFile out(file);
-  out.write("t_s,delta_mm,load_N,crack_mm,load_theory_N\n");
+  out.write(corrected ? "t_s,delta_mm,load_N,crack_mm,fracture_Nmm,load_theory_N,load_corrected_N\n"
+                      : "t_s,delta_mm,load_N,crack_mm,fracture_Nmm,load_theory_N\n");
   for (std::size_t i = 0; i < c.t.size(); ++i)
-    out.write(fmt::format("{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}\n", c.t[i], c.delta[i], c.load[i],
-                          c.crack[i], theory(c.delta[i])));
+  {
+    out.write(fmt::format(
+        "{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}", c.t[i], c.delta[i], c.load[i], c.crack[i],
+        i < c.fracture.size() ? c.fracture[i] : std::numeric_limits<double>::quiet_NaN(),
+        theory(c.delta[i])));
+    out.write(corrected ? fmt::format(",{:.6e}\n", corrected(c.delta[i])) : std::string("\n"));
+  }
   out.commit();
 }
 
@@ -144,17 +168,26 @@ Curve sample_run(const model::Model& m, double t_end, int samples, Record record
   solver::ExplicitSolver solver(m);
   const double sample = t_end / samples;
   Curve c;
+  EnergyErrorMonitor audit;
   double next = 0;
   while (solver.station_time() < t_end)
   {
     solver.step(t_end);
+    audit.update(solver);
     if (solver.station_time() + 1e-15 < next)
       continue;
     next += sample;
+    const auto& e = solver.energies();
     c.t.push_back(solver.station_time());
+    c.kinetic.push_back(e.kinetic);
+    c.work.push_back(e.external_work);
+    c.fracture.push_back(e.fracture);
     record(solver, c);
   }
   c.energy_error = solver.energies().error();
+  c.max_energy_error = audit.max;
+  c.max_energy_error_time = audit.time;
+  c.abrupt_release = solver.energies().abrupt_release;
   c.steps = solver.step_count();
   c.cells = solver.elements().size();
   return c;
@@ -165,13 +198,8 @@ Curve sample_run(const model::Model& m, double t_end, int samples, Record record
 
 DcbTheory::DcbTheory(const DcbSpec& s)
 {
-  const auto mat = as4_peek();
-  E11 = mat.E1;
-  const double G13 = mat.G13, E22 = mat.E2;
-  const double Gamma = 1.18 * std::sqrt(E11 * E22) / G13;
-  const double r = Gamma / (1 + Gamma);
-  const double chi = std::sqrt(E11 / (11 * G13) * (3 - 2 * r * r));
-  chiH = chi * s.arm;
+  E11 = as4_peek().E1;
+  chiH = williams_chi() * s.arm;
   I = s.width * s.arm * s.arm * s.arm / 12;
   a0 = s.crack;
   GIc = 0.969;
@@ -244,7 +272,14 @@ Curve run_dcb(const DcbSpec& s)
 
 // ---------------------------------------------------------------- ENF
 
-EnfTheory::EnfTheory(const EnfSpec& s)
+// The corrected crack length a + 0.42 chi h: Wang and Williams, Corrections
+// for mode II fracture toughness specimens of composite materials, Compos.
+// Sci. Technol. 43 (1992) 251-256, as used for the mode II part of the
+// mixed-mode bending test in ASTM D6671/D6671M (section 3.3; the ENF limit
+// of its eqs 10-13: C = (3 (a + 0.42 chi h)^3 + 2 L^3) / (8 E11 B h^3),
+// G_II = 9 P^2 (a + 0.42 chi h)^2 / (16 B^2 h^3 E11)). chi is the DCB's
+// (williams_chi).
+EnfTheory::EnfTheory(const EnfSpec& s, bool corrected)
 {
   const auto mat = as4_peek();
   E11 = mat.E1;
@@ -254,16 +289,19 @@ EnfTheory::EnfTheory(const EnfSpec& s)
   L = s.half_span;
   a0 = s.crack;
   GIIc = 1.719;
+  da = corrected ? 0.42 * williams_chi() * h : 0.0;
 }
 
 double EnfTheory::compliance(double a) const
 {
-  return (3 * a * a * a + 2 * L * L * L) / (8 * E11 * B * h * h * h) + 3 * L / (10 * B * h * G13);
+  const double ae = a + da;
+  return (3 * ae * ae * ae + 2 * L * L * L) / (8 * E11 * B * h * h * h) +
+         3 * L / (10 * B * h * G13);
 }
 
 double EnfTheory::propagation_load(double a) const
 {
-  return std::sqrt(16 * B * B * h * h * h * E11 * GIIc) / (3 * a);
+  return std::sqrt(16 * B * B * h * h * h * E11 * GIIc) / (3 * (a + da));
 }
 
 double EnfTheory::load(double d) const
@@ -283,6 +321,25 @@ double EnfTheory::load(double d) const
   return propagation_load(0.5 * (lo + hi));
 }
 
+EquivalentCrack equivalent_crack(const Curve& c, const EnfSpec& s, double C0)
+{
+  const EnfTheory th(s);
+  const double h = s.arm, B = s.width, L = s.half_span, a0 = s.crack;
+  const double Cs = 3 * L / (10 * B * h * th.G13); // shear part of C(a)
+  EquivalentCrack e;
+  e.Ef = (3 * a0 * a0 * a0 + 2 * L * L * L) / (8 * B * h * h * h) / (C0 - Cs);
+  e.a.resize(c.delta.size());
+  e.G.resize(c.delta.size());
+  for (std::size_t i = 0; i < c.delta.size(); ++i)
+  {
+    const double P = c.load[i];
+    const double r = P > 0 ? (c.delta[i] / P - Cs) / (C0 - Cs) : 1.0;
+    e.a[i] = std::cbrt(r * a0 * a0 * a0 + 2.0 / 3.0 * L * L * L * (r - 1));
+    e.G[i] = 9 * P * P * e.a[i] * e.a[i] / (16 * B * B * e.Ef * h * h * h);
+  }
+  return e;
+}
+
 Curve run_enf(const EnfSpec& s)
 {
   // Supports at x = 0 and 2L under the lower ply, the load at x = L on the
@@ -290,8 +347,11 @@ Curve run_enf(const EnfSpec& s)
   const double length = 2 * s.half_span + 2 * s.overhang;
   auto m = two_plies(length, s.arm, s.width, s.layers, s.aspect, s.upper_dx, -s.overhang);
   m.interfaces.push_back(ply_interface(m, s.crack, s.penalty));
-  // Frictionless contact of the crack faces (they are pressed together).
-  m.contacts.push_back({0, 1, {s.penalty, 0.0, 0.0}});
+  m.interfaces.back().law.shear_strength = s.shear_strength;
+  // Contact of the crack faces (frictionless by default: they are pressed
+  // together near the supports and slide).
+  m.contacts.push_back(
+      {0, 1, {s.contact_penalty, s.friction > 0 ? s.contact_penalty : 0.0, s.friction}});
   m.functions.emplace_back("ramp", std::vector<double>{0, s.ramp}, std::vector<double>{0, 1});
   const auto left = nearest_node(m, "bottom", 0, 0);
   const auto right = nearest_node(m, "bottom", 2 * s.half_span, 0);
