@@ -29,15 +29,20 @@
 // critical opening) with the beam-theory compliance; the peak of the load
 // averaged over +-0.1 mm of opening (the 2D test's load-cell filter) with
 // P_c = sqrt(GIc b E11 I) / (a0 + chi h); the filtered propagation branch
-// with P(delta); the final crack length. Energy: the audit's energy_error
-// and the fracture energy per unit of new crack area while the crack runs,
+// with P(delta); the final crack length. Energy: the fracture energy per
+// unit of new crack area while the crack runs,
 // (D(t_end) - D(t_1)) / (A(t_end) - A(t_1)) from the first sample with 2 mm
 // of growth (the process zone is then developed and travels with the tip),
-// against GIc. Tolerances: the 5% (stiffness, peak, branch, crack,
-// GIc), energy_error below 2%.
+// against GIc; the largest energy_error from station 100 on (the first
+// steps after the load starts carry the trapezoidal work lag, see
+// docs/output.md), and no abrupt release. Tolerances (check): about 3 times
+// the largest error measured on 2, 3 and 4 layers, but not above the
+// issue's 5%: stiffness 4.5%, peak 5%, branch mean 2%, worst 5%, crack 5%,
+// G 2%, energy error 2e-4.
 //
 // Label "verification": 3 layers per arm (cells 0.25 mm long, the 2D test's
-// finest default spacing along the interface), 160-170 s here. Label
+// finest default spacing along the interface), 160-170 s on the idle
+// machine (360-420 s while other jobs ran). Label
 // "long": 2, 3 and 4 layers. The curves are written as CSV (the columns of
 // write_curve) to $FDEM_VERIFICATION_OUT, else the temp folder, as
 // dcb3d_layers<N>_nx<cells along the lower arm>.csv.
@@ -283,9 +288,11 @@ Run3d run_dcb_3d(const Dcb3dSpec& s)
   const double sample = t_end / samples;
   double next = 0;
   Curve& c = r.curve;
+  EnergyErrorMonitor audit;
   while (solver.station_time() < t_end)
   {
     solver.step(t_end);
+    audit.update(solver);
     if (solver.station_time() + 1e-15 < next)
       continue;
     next += sample;
@@ -307,10 +314,14 @@ Run3d run_dcb_3d(const Dcb3dSpec& s)
       }
     c.crack.push_back(tip);
     r.fracture.push_back(solver.energies().fracture);
+    c.fracture.push_back(solver.energies().fracture);
     r.new_area.push_back(area);
   }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   c.energy_error = solver.energies().error();
+  c.max_energy_error = audit.max;
+  c.max_energy_error_time = audit.time;
+  c.abrupt_release = solver.energies().abrupt_release;
   c.steps = solver.step_count();
   c.cells = static_cast<int>(model.mesh.num_cells());
   return r;
@@ -328,14 +339,16 @@ struct Row
   double raw_peak = 0;    ///< FE (unfiltered) / theory peak load
   double branch_mean = 0; ///< mean of FE / theory - 1 on the propagation branch
   double branch_worst = 0;
-  double sawtooth = 0;     ///< rms of (raw - filtered) / theory on the branch
-  double crack = 0;        ///< final crack length, FE / theory
-  double G = 0;            ///< fracture energy per new crack area during propagation / GIc
-  double G_total = 0;      ///< all fracture energy / all new crack area (process zone in) / GIc
-  double energy_error = 0; ///< at the end of the run
-  double bond_area = 0;    ///< total bond area / (L b)
-  double peak_load = 0;    ///< N, filtered
-  double theory_peak = 0;  ///< N
+  double sawtooth = 0;         ///< rms of (raw - filtered) / theory on the branch
+  double crack = 0;            ///< final crack length, FE / theory
+  double G = 0;                ///< fracture energy per new crack area during propagation / GIc
+  double G_total = 0;          ///< all fracture energy / all new crack area (process zone in) / GIc
+  double energy_error = 0;     ///< at the end of the run
+  double max_energy_error = 0; ///< largest from station 100 on
+  double abrupt_release = 0;   ///< N mm
+  double bond_area = 0;        ///< total bond area / (L b)
+  double peak_load = 0;        ///< N, filtered
+  double theory_peak = 0;      ///< N
 };
 
 Row dcb_3d(int layers)
@@ -362,6 +375,8 @@ Row dcb_3d(int layers)
   r.steps = c.steps;
   r.seconds = run.seconds;
   r.energy_error = c.energy_error;
+  r.max_energy_error = c.max_energy_error;
+  r.abrupt_release = c.abrupt_release;
   r.bond_area = run.bond_area / (s.length * s.width);
   EXPECT_EQ(run.bonds, (s.width_cells + 1) * (r.nx_lower + r.nx_upper + 2))
       << "every interface node of either arm bonds";
@@ -409,30 +424,42 @@ void print_table(const char* title, const std::vector<Row>& rows)
 {
   std::printf("%s\n", title);
   std::printf("layers  dx mm  nx lo/up  cells   steps   time s  stiffness  peak(filt)  peak(raw)  "
-              "branch mean  worst  saw-tooth  crack  G/GIc  G_all/GIc  energy_err  bond area\n");
+              "branch mean  worst  saw-tooth  crack  G/GIc  G_all/GIc  energy_err last / largest  "
+              "bond area\n");
   for (const auto& r : rows)
     std::printf(
         "%6d  %5.3f  %4d/%-4d %6d %7ld %8.1f  %9.4f  %10.4f  %9.4f  %+11.4f  %.4f  %9.4f  %.4f  "
-        "%.4f  %9.4f  %.2e  %9.6f\n",
+        "%.4f  %9.4f  %.2e / %.2e  %9.6f\n",
         r.layers, r.dx, r.nx_lower, r.nx_upper, r.cells, r.steps, r.seconds, r.stiffness, r.peak,
         r.raw_peak, r.branch_mean, r.branch_worst, r.sawtooth, r.crack, r.G, r.G_total,
-        r.energy_error, r.bond_area);
+        r.energy_error, r.max_energy_error, r.bond_area);
   for (const auto& r : rows)
     std::printf("layers %d: peak %.4f N (filtered) against P_c = %.4f N\n", r.layers, r.peak_load,
                 r.theory_peak);
   std::fflush(stdout);
 }
 
+/// Limits on every mesh of the study, about 3 times the largest error
+/// measured on 2, 3 and 4 layers (beside each), but not above the issue's
+/// 5%.
 void check(const Row& r)
 {
   EXPECT_NEAR(r.bond_area, 1.0, 1e-9) << "the bonds cover the interface once";
-  EXPECT_NEAR(r.stiffness, 1.0, 0.05) << "initial stiffness, " << r.layers << " layers";
+  // 1.0037, 0.9973, 0.9859
+  EXPECT_NEAR(r.stiffness, 1.0, 0.045) << "initial stiffness, " << r.layers << " layers";
+  // 0.9913, 0.9919, 0.9756
   EXPECT_NEAR(r.peak, 1.0, 0.05) << "peak load, " << r.layers << " layers";
-  EXPECT_LT(std::abs(r.branch_mean), 0.05) << "propagation branch, " << r.layers << " layers";
+  // +0.55%, +0.07%, +0.29%
+  EXPECT_LT(std::abs(r.branch_mean), 0.02) << "propagation branch, " << r.layers << " layers";
+  // 4.7%, 4.4%, 2.0%
   EXPECT_LT(r.branch_worst, 0.05) << "propagation branch, " << r.layers << " layers";
+  // 0.9805, 0.9897, 0.9848
   EXPECT_NEAR(r.crack, 1.0, 0.05) << "final crack length, " << r.layers << " layers";
-  EXPECT_NEAR(r.G, 1.0, 0.05) << "fracture energy per new crack area, " << r.layers << " layers";
-  EXPECT_LT(r.energy_error, 0.02) << r.layers << " layers";
+  // 0.9934, 1.0037, 0.9986
+  EXPECT_NEAR(r.G, 1.0, 0.02) << "fracture energy per new crack area, " << r.layers << " layers";
+  // 7.1e-5, 5.3e-5, 3.6e-5 (from station 100 on)
+  EXPECT_LT(r.max_energy_error, 2e-4) << "largest energy error, " << r.layers << " layers";
+  EXPECT_EQ(r.abrupt_release, 0.0) << "elastic arms release nothing abruptly";
 }
 
 const char* const title = "3D DCB (AS4/PEEK, wedges, non-matching arms 2 x 1.5 mm, a0 = 25 mm, "
