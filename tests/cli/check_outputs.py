@@ -17,7 +17,9 @@ outputs; the dimension is that of the geometry of /mesh/0 (its width, 2 or
     topology + plastic + abrupt_release; history.csv has "step,time", then per probe 6
     (2D: NAME.ux,uy,vx,vy,ax,ay) or 9 (3D: NAME.ux,uy,uz,vx,vy,vz,ax,ay,az)
     columns, then R.<group>.x,.y pairs (2D) or .x,.y,.z triples (3D), and
-    finite rows; both have run.json's history_rows rows;
+    finite rows; with run.json's filter_cfc, a copy NAME.CFC<class> of every
+    acceleration and reaction column after all the raw ones, in their order;
+    both have run.json's history_rows rows;
   * results.h5 opens with h5py, every dataset is finite; every /mesh/<k> has
     a geometry [nodes][gdim], a part [cells] and either a uniform topology
     [cells][npc] (2D: triangles, npc 3; 3D: npc 4, 6 or 8) or a mixed one
@@ -48,6 +50,7 @@ import csv
 import json
 import math
 import os
+import re
 import sys
 import xml.etree.ElementTree as ET
 
@@ -338,15 +341,30 @@ def check_xdmf(c, path, frames, shapes, meshes):
             c.expect("cell_type" in names, f"results.xdmf: grid {i} (Mixed) has no cell_type")
 
 
-def check_history_header(c, hhead, dim, probes):
+def check_history_header(c, hhead, dim, probes, cfc=None):
     """Columns of history.csv: step, time, 3 dim per probe, dim per reaction
-    group, then (for a model that forms cracks) fragments, cracks."""
+    group, then (for a model that forms cracks) fragments, cracks, then
+    (with output.filter_cfc, run.json's filter_cfc = cfc) a copy
+    NAME.CFC<class> of every probe acceleration and reaction column, in
+    their order."""
     c.expect(hhead[:2] == ["step", "time"], "history.csv: header does not start with step,time")
     if dim is None:
         dim = 3 if any(h.endswith((".uz", ".z")) for h in hhead) else 2
     comps = "xyz"[:dim]
-    tail = ["fragments", "cracks"] if hhead[-2:] == ["fragments", "cracks"] else []
-    body = hhead[:len(hhead) - len(tail)]
+    suffix = f".CFC{cfc:g}" if cfc else None
+    filtered = [h for h in hhead if suffix and h.endswith(suffix)]
+    raw = hhead[:len(hhead) - len(filtered)]
+    stray = [h for h in raw if re.search(r"[.]CFC[0-9.e+]+$", h)]
+    c.expect(not stray, f"history.csv: filtered columns {','.join(stray)} "
+                        + (f"among the raw ones or not of class {cfc:g}" if cfc else
+                           "but run.json has no filter_cfc"))
+    if cfc:
+        want = [h + suffix for h in raw[2:]
+                if h.startswith("R.") or h.rsplit(".", 1)[-1] in {"a" + d for d in comps}]
+        c.expect(filtered == want, f"history.csv: filtered columns {','.join(filtered)} are not "
+                                   f"{','.join(want)} (every acceleration and reaction, in order)")
+    tail = ["fragments", "cracks"] if raw[-2:] == ["fragments", "cracks"] else []
+    body = raw[:len(raw) - len(tail)]
     reactions = [h for h in body if h.startswith("R.")]
     probe_cols = body[2:len(body) - len(reactions)]
     c.expect(body[len(body) - len(reactions):] == reactions,
@@ -452,7 +470,9 @@ def check(out_dir, status, probes=None, dim=None, energy_limit=None, energy_from
     frames, shapes, meshes, dim = check_h5(c, os.path.join(out_dir, "results.h5"), dim)
     hhead, hrows = read_csv(c, os.path.join(out_dir, "history.csv"))
     if hhead:
-        tail = check_history_header(c, hhead, dim, probes)
+        cfc = run.get("filter_cfc")
+        tail = check_history_header(c, hhead, dim, probes,
+                                    cfc if isinstance(cfc, (int, float)) and cfc > 0 else None)
         if tail and hrows:
             # The fragment count never falls (bodies do not merge) and
             # agrees with run.json at the end.
