@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 
 namespace fdem::io
@@ -111,20 +112,26 @@ void TableReader::accept(std::string_view key) const
   read_.emplace(key);
 }
 
-double TableReader::number(std::string_view key) const
+double TableReader::raw_number(std::string_view key) const
 {
   const toml::node* n = node(key);
   if (!n)
     fail(key, "required key is missing");
-  double v = 0;
   if (auto f = n->as_floating_point())
-    v = f->get();
-  else if (auto i = n->as_integer())
-    v = static_cast<double>(i->get());
-  else
-    fail(key, "must be a number");
+    return f->get();
+  if (auto i = n->as_integer())
+    return static_cast<double>(i->get());
+  fail(key, "must be a number");
+}
+
+double TableReader::number(std::string_view key) const
+{
+  const double v = raw_number(key);
   if (!std::isfinite(v))
     fail(key, "must be a finite number");
+  if (v != 0 && !std::isnormal(v))
+    fail(key, fmt::format("is subnormal: must be 0 or a normal number (|x| >= {:g})",
+                          std::numeric_limits<double>::min()));
   return v;
 }
 
@@ -135,15 +142,43 @@ double TableReader::number(std::string_view key, double fallback) const
 
 double TableReader::positive(std::string_view key) const
 {
-  const double v = number(key);
+  const double v = raw_number(key);
+  if (!std::isfinite(v))
+    fail(key, "must be a finite number");
   if (!(v > 0))
     fail(key, "must be positive");
+  if (!std::isnormal(v))
+    fail(key, fmt::format("must be a positive normal number (at least {:g})",
+                          std::numeric_limits<double>::min()));
   return v;
 }
 
 double TableReader::positive(std::string_view key, double fallback) const
 {
   return has(key) ? positive(key) : (accept(key), fallback);
+}
+
+double TableReader::bounded(std::string_view key, double lo, double hi, std::string_view why) const
+{
+  const double v = number(key);
+  if (!(v >= lo && v <= hi))
+    fail(key, fmt::format("must lie in [{:g}, {:g}]{}{}", lo, hi, why.empty() ? "" : ": ", why));
+  return v;
+}
+
+double TableReader::bounded(std::string_view key, double fallback, double lo, double hi,
+                            std::string_view why) const
+{
+  return has(key) ? bounded(key, lo, hi, why) : (accept(key), fallback);
+}
+
+long TableReader::integer(std::string_view key, long fallback, long lo, long hi,
+                          std::string_view why) const
+{
+  const long v = integer(key, fallback);
+  if (v < lo || v > hi)
+    fail(key, fmt::format("must lie in [{}, {}]{}{}", lo, hi, why.empty() ? "" : ": ", why));
+  return v;
 }
 
 long TableReader::integer(std::string_view key, long fallback) const
@@ -203,6 +238,8 @@ std::vector<double> TableReader::numbers(std::string_view key, std::size_t lengt
       fail(key, "must be an array of numbers");
     if (!std::isfinite(out.back()))
       fail(key, "must contain finite numbers only");
+    if (out.back() != 0 && !std::isnormal(out.back()))
+      fail(key, "must contain 0 or normal numbers only (no subnormal values)");
   }
   if (length > 0 && out.size() != length)
     fail(key, fmt::format("must have {} entries, has {}", length, out.size()));

@@ -22,11 +22,23 @@ public:
 
   bool has(std::string_view key) const;
 
+  /// Numbers are finite, and 0 or normal: a subnormal value (0 < |x| <
+  /// 2.2e-308) is refused everywhere, it is never a meaningful input and
+  /// its reciprocal overflows.
   double number(std::string_view key) const;                    ///< required
   double number(std::string_view key, double fallback) const;   ///< optional
-  double positive(std::string_view key) const;                  ///< required, > 0
-  double positive(std::string_view key, double fallback) const; ///< optional, > 0
+  double positive(std::string_view key) const;                  ///< required, > 0 and normal
+  double positive(std::string_view key, double fallback) const; ///< optional, > 0 and normal
+  /// A number in [lo, hi]; `why` (the reason for the limits) is appended to
+  /// the message "must lie in [lo, hi]".
+  double bounded(std::string_view key, double lo, double hi, std::string_view why = {}) const;
+  double bounded(std::string_view key, double fallback, double lo, double hi,
+                 std::string_view why = {}) const;
   long integer(std::string_view key, long fallback) const;
+  /// An integer in [lo, hi], range-checked as a 64-bit value before the
+  /// caller narrows it (so that 4294967297 is refused, not read as 1).
+  long integer(std::string_view key, long fallback, long lo, long hi,
+               std::string_view why = {}) const;
   bool boolean(std::string_view key, bool fallback) const;
   std::string string(std::string_view key) const;
   std::string string(std::string_view key, std::string fallback) const;
@@ -58,6 +70,9 @@ public:
   std::string key_path(std::string_view key) const;
 
 private:
+  /// The value of a number key (integer or float), unchecked.
+  double raw_number(std::string_view key) const;
+
   const toml::table* table_;
   std::string file_;
   std::string path_;
