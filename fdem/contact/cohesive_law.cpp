@@ -1,5 +1,7 @@
 #include "contact/cohesive_law.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -96,7 +98,7 @@ CohesiveResponse cohesive_update(const CohesiveLaw& law, CohesiveState& state, d
   return r;
 }
 
-const char* cohesive_law_problem(const CohesiveLaw& law)
+std::string cohesive_law_problem(const CohesiveLaw& law)
 {
   if (!(law.penalty > 0))
     return "the penalty must be positive";
@@ -107,10 +109,20 @@ const char* cohesive_law_problem(const CohesiveLaw& law)
   if (!(law.eta > 0))
     return "the Benzeggagh-Kenane exponent must be positive";
   // The softening branch must exist: final opening beyond the onset.
-  if (!(law.GIc > 0.5 * law.normal_strength * law.normal_strength / law.penalty))
-    return "GIc is below N^2 / (2 K): the penalty is too soft for the strength (snap-back)";
-  if (!(law.GIIc > 0.5 * law.shear_strength * law.shear_strength / law.penalty))
-    return "GIIc is below T^2 / (2 K): the penalty is too soft for the strength (snap-back)";
+  const double gI = 0.5 * law.normal_strength * law.normal_strength / law.penalty;
+  if (!(law.GIc > gI))
+    return fmt::format("GIc = {:g} is below N^2 / (2 K) = {:g}^2 / (2 * {:g}) = {:.6g}: the "
+                       "penalty is too soft for the strength (snap-back); raise the penalty "
+                       "above N^2 / (2 GIc) = {:.6g} or GIc above {:.6g}",
+                       law.GIc, law.normal_strength, law.penalty, gI,
+                       0.5 * law.normal_strength * law.normal_strength / law.GIc, gI);
+  const double gII = 0.5 * law.shear_strength * law.shear_strength / law.penalty;
+  if (!(law.GIIc > gII))
+    return fmt::format("GIIc = {:g} is below T^2 / (2 K) = {:g}^2 / (2 * {:g}) = {:.6g}: the "
+                       "penalty is too soft for the strength (snap-back); raise the penalty "
+                       "above T^2 / (2 GIIc) = {:.6g} or GIIc above {:.6g}",
+                       law.GIIc, law.shear_strength, law.penalty, gII,
+                       0.5 * law.shear_strength * law.shear_strength / law.GIIc, gII);
   return "";
 }
 

@@ -5,6 +5,8 @@
 /// is the fracture energy G_c of the current mode mixity (Benzeggagh-Kenane,
 /// or the linear power law), irreversible damage, no damage in compression.
 
+#include <string>
+
 namespace fdem::contact
 {
 
@@ -56,7 +58,8 @@ MixedModeOpenings mixed_mode_openings(const CohesiveLaw& law, double beta);
 CohesiveResponse cohesive_update(const CohesiveLaw& law, CohesiveState& state, double dn,
                                  double dt);
 
-/// Empty string if the law is usable, else the reason (for input checks).
-const char* cohesive_law_problem(const CohesiveLaw& law);
+/// Empty string if the law is usable, else the reason with the limit it
+/// breaks (for input checks).
+std::string cohesive_law_problem(const CohesiveLaw& law);
 
 } // namespace fdem::contact

@@ -13,6 +13,20 @@
 namespace fdem::material
 {
 
+double read_strength(const io::TableReader& t, std::string_view key)
+{
+  const double v = t.positive(key);
+  if (v < min_strength || v > max_strength)
+    t.fail(key, fmt::format("a strength must lie in [{:g}, {:g}] MPa (1 kPa to 1 TPa)",
+                            min_strength, max_strength));
+  return v;
+}
+
+double read_strength(const io::TableReader& t, std::string_view key, double fallback)
+{
+  return t.has(key) ? read_strength(t, key) : (t.accept(key), fallback);
+}
+
 ElasticMaterial parse_material(const io::TableReader& t, const std::string& name)
 {
   ElasticMaterial m;
@@ -57,15 +71,15 @@ ElasticMaterial parse_material(const io::TableReader& t, const std::string& name
   if (auto s = t.optional_table("strength"))
   {
     auto& st = m.strength;
-    st.Xt = s->positive("Xt", 0);
-    st.Xc = s->positive("Xc", 0);
-    st.Yt = s->positive("Yt", 0);
-    st.Yc = s->positive("Yc", 0);
-    st.Zt = s->positive("Zt", st.Yt);
-    st.Zc = s->positive("Zc", st.Yc);
-    st.S12 = s->positive("S12", 0);
-    st.S13 = s->positive("S13", st.S12);
-    st.S23 = s->positive("S23", 0);
+    st.Xt = read_strength(*s, "Xt", 0);
+    st.Xc = read_strength(*s, "Xc", 0);
+    st.Yt = read_strength(*s, "Yt", 0);
+    st.Yc = read_strength(*s, "Yc", 0);
+    st.Zt = read_strength(*s, "Zt", st.Yt);
+    st.Zc = read_strength(*s, "Zc", st.Yc);
+    st.S12 = read_strength(*s, "S12", 0);
+    st.S13 = read_strength(*s, "S13", st.S12);
+    st.S23 = read_strength(*s, "S23", 0);
     s->finish();
   }
   t.finish();
@@ -100,7 +114,18 @@ MaterialLibrary read_file_materials(const io::TableReader& top, const std::files
     const std::filesystem::path q(top.string("material_library"));
     path = q.is_absolute() ? q : dir / q;
   }
-  MaterialLibrary lib = read_material_library(path);
+  MaterialLibrary lib;
+  try
+  {
+    lib = read_material_library(path);
+  }
+  catch (const InputError& e)
+  {
+    if (!top.has("material_library"))
+      throw;
+    // Name the key that points at the broken library.
+    top.fail("material_library", fmt::format("cannot read it: {}", e.what()));
+  }
   if (auto mats = top.optional_table("materials"))
     for (const auto& name : mats->keys())
       lib[name] = parse_material(mats->table(name), name);

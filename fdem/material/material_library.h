@@ -19,6 +19,15 @@ using MaterialLibrary = std::map<std::string, ElasticMaterial>;
 /// checked: positive moduli and density, a positive definite stiffness.
 ElasticMaterial parse_material(const io::TableReader& t, const std::string& name);
 
+/// The range of every strength (MPa) an input file gives, 1 kPa to 1 TPa:
+/// beyond it a failure index (stress / strength)^2 over- or underflows.
+inline constexpr double min_strength = 1e-3, max_strength = 1e6;
+
+/// A strength in MPa under `key` (required, or `fallback` when absent):
+/// positive and within [min_strength, max_strength], else an InputError.
+double read_strength(const io::TableReader& t, std::string_view key);
+double read_strength(const io::TableReader& t, std::string_view key, double fallback);
+
 /// Read a library file whose top-level tables are materials.
 MaterialLibrary read_material_library(const std::filesystem::path& file);
 

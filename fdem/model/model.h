@@ -56,6 +56,7 @@ struct TimeSettings
   double end = 0;              ///< end time, s
   double dt = 0;               ///< user time step, 0: automatic
   std::string dt_where;        ///< "file:line:col" of time.dt, for messages
+  std::string end_where;       ///< "file:line:col" of time.end, for messages
   double safety_factor = 0.9;  ///< automatic dt = safety_factor * stable limit
   bool check_stability = true; ///< refuse a user dt above the stable limit
   long max_steps = 0;          ///< 0: no limit

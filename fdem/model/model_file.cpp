@@ -100,19 +100,52 @@ std::int32_t body_ref(const TableReader& t, std::string_view key, const Model& m
   t.fail(key, fmt::format("no body named '{}' (bodies: {})", name, known));
 }
 
-std::int32_t nearest_node(const mesh::Mesh& m, std::span<const double> at, double& dist)
+/// The largest cell diameter of the mesh (the largest distance between two
+/// nodes of one cell): every point of the mesh lies within it of a node.
+double largest_cell_diameter(const mesh::Mesh& m)
+{
+  double h = 0;
+  for (std::int32_t c = 0; c < m.num_cells(); ++c)
+  {
+    const auto n = m.cell(c);
+    for (std::size_t a = 0; a < n.size(); ++a)
+      for (std::size_t b = a + 1; b < n.size(); ++b)
+        h = std::max(h, distance(m, n[a], std::span<const double>(&m.x[m.gdim * n[b]], m.gdim)));
+  }
+  return h;
+}
+
+/// The node nearest to `at` (among the nodes with in_set[n] != 0 if in_set
+/// is given), for a point load or probe under `key`. A point further than
+/// the largest cell diameter h from every node lies outside the mesh: an
+/// input error that prints the distance and the limit.
+std::int32_t nearest_node(const TableReader& t, std::string_view key, const mesh::Mesh& m,
+                          std::span<const double> at, double h, double& dist,
+                          const std::vector<std::uint8_t>* in_set = nullptr)
 {
   std::int32_t best = -1;
-  double bd = std::numeric_limits<double>::max();
+  double bd = std::numeric_limits<double>::infinity();
   for (std::int32_t n = 0; n < m.num_nodes(); ++n)
-  {
-    const double d = distance(m, n, at);
-    if (d < bd)
-      bd = d, best = n;
-  }
+    if (!in_set || (*in_set)[n])
+    {
+      const double d = distance(m, n, at);
+      if (d < bd || best < 0)
+        bd = d, best = n;
+    }
+  if (best < 0 || !(bd <= h))
+    t.fail(key, fmt::format("lies off the mesh: {:.6g} mm from the nearest node{}{}, more than "
+                            "the limit {:.6g} mm (the largest element size of {}: every point "
+                            "of the mesh lies within it of a node)",
+                            bd, in_set ? " of the body" : "",
+                            best < 0 ? "" : fmt::format(" {}", point_text(m, best)), h, m.source));
   dist = bd;
   return best;
 }
+
+/// The largest Coulomb friction coefficient a [[contact]] accepts.
+constexpr double max_friction = 10;
+/// The largest 2D (plane-stress) thickness, relative to the mesh's extent.
+constexpr double max_thickness_ratio = 1000;
 
 /// Characteristic mesh size, for geometric tolerances.
 double mesh_extent(const mesh::Mesh& m)
@@ -183,6 +216,7 @@ Model read_model(const std::filesystem::path& path)
   }
   const std::int32_t nc = model.mesh.num_cells();
   const int gd = model.mesh.gdim;
+  const double extent = mesh_extent(model.mesh);
 
   // Materials: the library, then the model's own.
   material::MaterialLibrary lib = material::read_file_materials(top, dir);
@@ -244,7 +278,14 @@ Model read_model(const std::filesystem::path& path)
       s.name = g.name;
       s.rho = it->second.rho;
       if (gd == 2)
+      {
         s.thickness = p.positive("thickness");
+        if (s.thickness > max_thickness_ratio * extent)
+          p.fail("thickness",
+                 fmt::format("must be at most {:g} times the extent of the mesh ({:g} mm), "
+                             "{:g} mm: a thicker section is not in plane stress",
+                             max_thickness_ratio, extent, max_thickness_ratio * extent));
+      }
       else if (p.has("thickness"))
         p.fail("thickness", "is for 2D meshes; a 3D part's thickness is that of its mesh");
       else
@@ -339,7 +380,8 @@ Model read_model(const std::filesystem::path& path)
   const std::int32_t nn = model.mesh.num_nodes();
 
   // Boundary conditions
-  const double tol = 1e-9 * mesh_extent(model.mesh);
+  const double tol = 1e-9 * extent;
+  const double h_max = largest_cell_diameter(model.mesh); // point loads and probes
   ConstraintSet constraints(gd);
   const std::vector<std::string> all_components =
       gd == 3 ? std::vector<std::string>{"x", "y", "z"} : std::vector<std::string>{"x", "y"};
@@ -424,7 +466,7 @@ Model read_model(const std::filesystem::path& path)
       const auto at = l.numbers("at", gd);
       const auto force = l.numbers("force", gd);
       double dist = 0;
-      const std::int32_t n = nearest_node(model.mesh, at, dist);
+      const std::int32_t n = nearest_node(l, "at", model.mesh, at, h_max, dist);
       for (int k = 0; k < gd; ++k)
         if (force[k] != 0)
           model.loads.push_back({gd * n + k, force[k], fn});
@@ -607,20 +649,12 @@ Model read_model(const std::filesystem::path& path)
         if (model.body_of_cell[c] == bid)
           for (auto n : model.mesh.cell(c))
             in_body[n] = 1;
-      double best = std::numeric_limits<double>::max();
-      for (std::int32_t n = 0; n < model.mesh.num_nodes(); ++n)
-        if (in_body[n])
-        {
-          const double d = distance(model.mesh, n, at);
-          if (d < best)
-            best = d, pr.node = n;
-        }
-      pr.distance = best;
+      pr.node = nearest_node(p, "at", model.mesh, at, h_max, pr.distance, &in_body);
     }
     else
     {
       p.accept("body");
-      pr.node = nearest_node(model.mesh, at, pr.distance);
+      pr.node = nearest_node(p, "at", model.mesh, at, h_max, pr.distance);
     }
     p.finish();
     model.probes.push_back(std::move(pr));
@@ -644,6 +678,10 @@ Model read_model(const std::filesystem::path& path)
     pair.law.friction = c.number("friction", 0.0);
     if (pair.law.friction < 0)
       c.fail("friction", "must be >= 0");
+    if (pair.law.friction > max_friction)
+      c.fail("friction", fmt::format("must be at most {:g} (measured Coulomb coefficients of "
+                                     "solids are below about 2)",
+                                     max_friction));
     for (const auto& o : model.contacts)
       if ((o.body_a == pair.body_a && o.body_b == pair.body_b) ||
           (o.body_a == pair.body_b && o.body_b == pair.body_a))
@@ -692,8 +730,8 @@ Model read_model(const std::filesystem::path& path)
       }
       else
       {
-        sp.law.normal_strength = t.positive("normal_strength");
-        sp.law.shear_strength = t.positive("shear_strength");
+        sp.law.normal_strength = material::read_strength(t, "normal_strength");
+        sp.law.shear_strength = material::read_strength(t, "shear_strength");
         sp.law.GIc = t.positive("GIc");
         sp.law.GIIc = t.positive("GIIc");
         sp.law.eta = t.positive("eta", 1.0);
@@ -742,6 +780,7 @@ Model read_model(const std::filesystem::path& path)
     model.time.end = t.positive("end");
     model.time.dt = t.positive("dt", 0.0);
     model.time.dt_where = io::location(file, t.node("dt"));
+    model.time.end_where = io::location(file, t.node("end"));
     model.time.safety_factor = t.number("safety_factor", 0.9);
     if (!(model.time.safety_factor > 0 && model.time.safety_factor <= 1))
       t.fail("safety_factor", "must lie in (0, 1]");

@@ -139,6 +139,7 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
     }
     update_stable_step();
   }
+  check_initial_step();
   if (dt_user_ > 0 && model.time.check_stability && dt_user_ > stable_.dt)
     throw InputError(fmt::format(
         "{}: time.dt = {:.6g} exceeds the stable limit {:.6g} s (set by element {}, effective "
@@ -240,6 +241,8 @@ void ExplicitSolver::update_stable_step()
   stable_ = active_->stable_time_step(x_);
   // Contact and bond springs stiffen the nodes: omega^2 = omega_e^2 + omega_c^2,
   // contact first, then the bonds.
+  element_dt_ = stable_.dt;
+  contact_omega2_ = 0;
   auto stiffen = [this](double w2)
   {
     const double we = 2.0 / stable_.dt;
@@ -247,11 +250,52 @@ void ExplicitSolver::update_stable_step()
     stable_.length = stable_.dt * stable_.wave_speed;
   };
   if (!contact_.empty())
-    stiffen(contact_.max_omega_squared(node_masses()));
+    stiffen(contact_omega2_ = contact_.max_omega_squared(node_masses()));
   if (!contact3_.empty())
-    stiffen(contact3_.max_omega_squared(node_masses()));
+    stiffen(contact_omega2_ = contact3_.max_omega_squared(node_masses()));
   if (bond_omega2_ > 0)
     stiffen(bond_omega2_);
+}
+
+void ExplicitSolver::check_initial_step() const
+{
+  const auto& st = stable_;
+  const std::string part =
+      st.cell >= 0 && static_cast<std::size_t>(st.cell) < section_.size()
+          ? fmt::format("element {} of part '{}'", st.cell, model_.sections[section_[st.cell]].name)
+          : std::string("no element");
+  if (!std::isnormal(st.dt))
+  {
+    // Which stiffness makes it: an element's own, contact or the bonds.
+    if (!std::isnormal(element_dt_))
+      throw InputError(fmt::format(
+          "{}: the stable time step is {:g} s (zero, subnormal or not finite), set by {} "
+          "(effective length {:g} mm, wave speed {:g} mm/s): check the part's material",
+          model_.file, st.dt, part, st.length, st.wave_speed));
+    const bool by_contact =
+        !(std::isfinite(contact_omega2_) &&
+          4 / (element_dt_ * element_dt_) + contact_omega2_ < std::numeric_limits<double>::max());
+    throw InputError(fmt::format(
+        "{}: the stable time step is {:g} s (zero, subnormal or not finite): the {} springs add "
+        "omega^2 = {:g} 1/s^2 to the elements' own {:g} s: check {} and the parts' thickness "
+        "and density",
+        model_.file, st.dt, by_contact ? "contact" : "bond",
+        by_contact ? contact_omega2_ : bond_omega2_, element_dt_,
+        by_contact ? "the [[contact]] normal_penalty" : "the [[interfaces]] penalty"));
+  }
+  const double dt = dt_user_ > 0
+                        ? std::min(dt_user_, model_.time.check_stability ? st.dt : dt_user_)
+                        : model_.time.safety_factor * st.dt;
+  double steps = std::ceil(model_.time.end / dt);
+  if (model_.time.max_steps > 0)
+    steps = std::min(steps, static_cast<double>(model_.time.max_steps));
+  if (!(steps <= max_expected_steps))
+    throw InputError(fmt::format(
+        "{}: time.end = {:g} s needs about {:.3g} steps of dt = {:g} s (stable step set by {}), "
+        "more than the limit {:g} steps: check time.end, the material, thickness and penalties "
+        "(or set time.max_steps)",
+        model_.time.end_where.empty() ? model_.file : model_.time.end_where, model_.time.end, steps,
+        dt, part, max_expected_steps));
 }
 
 void ExplicitSolver::choose_dt()

@@ -40,6 +40,12 @@ struct Energies
   double error() const;
 };
 
+/// The most steps a model may need to its end time (time.end over the first
+/// step, or time.max_steps if smaller). 1e9 steps of 10^4 elements at 70 M
+/// element-updates/s (one core, docs/performance.md) take 40 hours; a
+/// larger count is a unit mistake in time.end, a material or a penalty.
+inline constexpr double max_expected_steps = 1e9;
+
 class ExplicitSolver
 {
 public:
@@ -201,6 +207,9 @@ private:
 
   /// The element bound combined with the contact and bond springs.
   void update_stable_step();
+  /// Input errors of the first step: a stable step that is zero, subnormal
+  /// or not finite, or more than max_expected_steps steps to the end.
+  void check_initial_step() const;
   std::vector<double> node_masses() const;
   void choose_dt();
 
@@ -218,7 +227,9 @@ private:
   contact::PenaltyContact3D contact3_;
   contact::BondedInterfaces2D bonds_;
   contact::BondedInterfaces3D bonds3_;
-  double bond_omega2_ = 0; ///< squared frequency the bonds add (stable step)
+  double bond_omega2_ = 0;    ///< squared frequency the bonds add (stable step)
+  double contact_omega2_ = 0; ///< squared frequency contact adds (stable step)
+  double element_dt_ = 0;     ///< the elements' stable step alone
   element::Tri3PlaneStress elements_;
   element::Solid3D solids_;
   const element::ElementSet* active_ = &elements_;

@@ -345,3 +345,47 @@ fdem_cli_test(plate_full_de_run 0 "done: [0-9]+ steps in .*final energy error"
               ARGS run ${PROJECT_SOURCE_DIR}/examples/plate_impact/plate_full_de.toml
                    --out ${FDEM_CLI_OUT}/plate_full_de --threads 2)
 set_tests_properties(cli.plate_full_de_run PROPERTIES LABELS long TIMEOUT 600)
+
+# --- Nonsense input from the mutation sweep (2,230 mutated inputs): each
+# reproducer exits with 2 and one line naming file, key, value and the limit
+# it breaks (docs/model-file.md, "Limits"). ---
+# A point load or probe further than the largest element size from every
+# node (the load was scattered to node -1, the probe read it).
+fdem_cli_test(point_load_far 2
+              "point_load_far[.]toml:[0-9]+:[0-9]+: loads.1.[.]at = [[]1e[+]308, 0[]]: lies off the mesh: inf mm from the nearest node [(]0, 0[)], more than the limit 1[.]239[0-9]* mm [(]the largest element size of [^ ]*rect[.]geo"
+              ARGS check ${D}/point_load_far.toml)
+fdem_cli_test(probe_far 2
+              "probe_far[.]toml:[0-9]+:[0-9]+: probes.1.[.]at = [[]1e[+]308, 0[]]: lies off the mesh: inf mm from the nearest node"
+              ARGS check ${D}/probe_far.toml)
+fdem_cli_test(probe_far_run 2 "probe_far[.]toml:[0-9]+:[0-9]+: probes.1.[.]at = .*lies off the mesh"
+              CLEAN ${FDEM_CLI_OUT}/probe_far_run
+              ARGS run ${D}/probe_far.toml --out ${FDEM_CLI_OUT}/probe_far_run --quiet)
+fdem_cli_test(probe_off_mesh 2
+              "probe_off_mesh[.]toml:[0-9]+:[0-9]+: probes.1.[.]at = [[]30, 1[]]: lies off the mesh: 20 mm from the nearest node [(]10, 1[)], more than the limit 1[.]239[0-9]* mm"
+              ARGS check ${D}/probe_off_mesh.toml)
+# Values that overflow what they drive: the limit is printed.
+fdem_cli_test(thickness_huge 2
+              "thickness_huge[.]toml:[0-9]+:[0-9]+: parts.0.[.]thickness = 1e[+]308: must be at most 1000 times the extent of the mesh [(]10 mm[)], 10000 mm"
+              ARGS check ${D}/thickness_huge.toml)
+fdem_cli_test(interface_huge_penalty 2
+              "interface_huge_penalty[.]toml: the stable time step is 0 s [(]zero, subnormal or not finite[)]: the bond springs add omega.2 = inf 1/s.2 to the elements' own [0-9.e+-]+ s: check the [[][[]interfaces[]][]] penalty"
+              ARGS check ${D}/interface_huge_penalty.toml)
+fdem_cli_test(interface_subnormal_penalty 2
+              "interface_subnormal_penalty[.]toml:[0-9]+:[0-9]+: interfaces.0.[.]penalty = 1e-320: must be a positive normal number [(]at least 2[.]22507e-308[)]"
+              ARGS check ${D}/interface_subnormal_penalty.toml)
+fdem_cli_test(interface_subnormal_strength 2
+              "interface_subnormal_strength[.]toml:[0-9]+:[0-9]+: interfaces.0.[.]normal_strength = 1e-320: must be a positive normal number"
+              ARGS check ${D}/interface_subnormal_strength.toml)
+fdem_cli_test(interface_snap_back 2
+              "interface_snap_back[.]toml:[0-9]+:[0-9]+: interfaces.0.: interface 'lower-upper': GIc = 0[.]969 is below N.2 / [(]2 K[)] = 80.2 / [(]2 . 1000[)] = 3[.]2: the penalty is too soft"
+              ARGS check ${D}/interface_snap_back.toml)
+fdem_cli_test(friction_huge 2
+              "friction_huge[.]toml:[0-9]+:[0-9]+: contact.0.[.]friction = 1e[+]308: must be at most 10"
+              ARGS check ${D}/friction_huge.toml)
+fdem_cli_test(end_time_too_many_steps 2
+              "end_time_too_many_steps[.]toml:[0-9]+:[0-9]+: time[.]end = 1e[+]06 s needs about 1[.]2e[+]13 steps of dt = [0-9.e+-]+ s [(]stable step set by element [0-9]+ of part 'plate'[)], more than the limit 1e[+]09 steps"
+              ARGS check ${D}/end_time_too_many_steps.toml)
+# A material library that is not TOML (the mesh): the model file and key are named.
+fdem_cli_test(material_library_not_toml 2
+              "material_library_not_toml[.]toml:[0-9]+:[0-9]+: material_library = 'rect[.]geo': cannot read it: [^ ]*rect[.]geo:1:1: TOML syntax error"
+              ARGS check ${D}/material_library_not_toml.toml)

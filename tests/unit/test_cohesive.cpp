@@ -132,10 +132,13 @@ TEST(CohesiveLaw, PowerLawMixedMode)
 TEST(CohesiveLaw, RefusesBadParameters)
 {
   auto law = as4_peek();
-  EXPECT_STREQ(cohesive_law_problem(law), "");
+  EXPECT_EQ(cohesive_law_problem(law), "");
   law.penalty = 10; // N^2 / (2 K) = 320 > GIc
-  EXPECT_NE(std::string(cohesive_law_problem(law)).find("snap-back"), std::string::npos);
+  const std::string why = cohesive_law_problem(law);
+  EXPECT_NE(why.find("snap-back"), std::string::npos) << why;
+  // The message prints the threshold N^2 / (2 K) = 80^2 / 20 = 320.
+  EXPECT_NE(why.find("= 320:"), std::string::npos) << why;
   law = as4_peek();
   law.normal_strength = 0;
-  EXPECT_NE(std::string(cohesive_law_problem(law)), "");
+  EXPECT_NE(cohesive_law_problem(law), "");
 }
