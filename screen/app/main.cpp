@@ -5,7 +5,7 @@
 ///   fdem-screen check CASE.toml                     read and check a case
 ///
 /// Exit codes as fdem's: 0 success, 1 runtime error (Newton did not
-/// converge, I/O), 2 bad input.
+/// converge, I/O), 2 bad input, 5 out of memory.
 
 #include "analysis.h"
 #include "case_file.h"
@@ -17,6 +17,7 @@
 #include <petscsys.h>
 
 #include <cstdio>
+#include <new>
 
 namespace
 {
@@ -85,6 +86,20 @@ int run(int argc, char** argv)
     if (rank == 0)
       std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
+  }
+  catch (const std::bad_alloc&)
+  {
+    // Only this rank knows: print here and end every rank (the others may
+    // wait in a collective call).
+    std::fprintf(stderr,
+                 "error: out of memory on rank %d (an allocation failed): the case needs "
+                 "more memory than this machine or process may use\n",
+                 rank);
+    int size = 1;
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    if (size > 1)
+      MPI_Abort(MPI_COMM_WORLD, static_cast<int>(fdem::ExitCode::out_of_memory));
+    return static_cast<int>(fdem::ExitCode::out_of_memory);
   }
   catch (const std::exception& e)
   {

@@ -9,6 +9,9 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
+
+#include <unistd.h>
 
 namespace fdem::screen
 {
@@ -22,6 +25,21 @@ std::string known_names(const material::MaterialLibrary& lib)
   for (const auto& [name, m] : lib)
     s += (s.empty() ? "" : ", ") + name;
   return s;
+}
+
+/// A length of the case (mm) under `key`: within [min_length, max_length].
+double read_length(const TableReader& t, std::string_view key)
+{
+  const double v = t.positive(key);
+  if (v < min_length || v > max_length)
+    t.fail(key, fmt::format("a length must lie in [{:g}, {:g}] mm (1 nm to 1 km)", min_length,
+                            max_length));
+  return v;
+}
+
+double read_length(const TableReader& t, std::string_view key, double fallback)
+{
+  return t.has(key) ? read_length(t, key) : (t.accept(key), fallback);
 }
 
 Measure parse_measure(const TableReader& t, const std::string& s)
@@ -58,7 +76,7 @@ void read_layup(const TableReader& t, const material::MaterialLibrary& lib, Case
       ply.material = p.string("material", fallback);
       check_material(p, "material", ply.material);
       ply.angle = p.number("angle");
-      ply.thickness = p.positive("thickness");
+      ply.thickness = read_length(p, "thickness");
       p.finish();
       c.plies.push_back(ply);
     }
@@ -82,6 +100,11 @@ void read_layup(const TableReader& t, const material::MaterialLibrary& lib, Case
       if (!(th[i] > 0) || !std::isfinite(th[i]))
         t.fail("thickness", fmt::format("ply {} has thickness {}: every ply must be thicker than 0",
                                         i + 1, th[i]));
+      else if (th[i] < min_length || th[i] > max_length)
+        t.fail("thickness",
+               fmt::format("ply {} has thickness {}: a length must lie in [{:g}, {:g}] "
+                           "mm (1 nm to 1 km)",
+                           i + 1, th[i], min_length, max_length));
     check_material(t, "material", fallback);
     for (std::size_t i = 0; i < angles.size(); ++i)
       c.plies.push_back(Ply{fallback, angles[i], th[i], 0, 0});
@@ -194,6 +217,56 @@ const PlasticityOf* Case::plasticity_of(const std::string& material) const
   return nullptr;
 }
 
+double physical_memory()
+{
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+  return pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 0.0;
+}
+
+MeshEstimate estimate_mesh(const Case& c)
+{
+  const auto& s = c.screen;
+  const double layers = static_cast<double>(c.plies.size()) * s.cells_per_ply;
+  auto count = [](double extent, double h) { return std::max(1.0, std::ceil(extent / h - 1e-9)); };
+  const double nx = count(c.length, s.cell_size);
+  MeshEstimate e;
+  const bool direct = s.linear_solver == "direct";
+  if (c.structure == Structure::beam)
+  {
+    const bool tri = s.cell == "tri";
+    e.cells = nx * layers * (tri ? 2 : 1);
+    e.bytes = nx * layers * screen_bytes_per_quad;
+    e.shape = fmt::format("{:.3g} x {:.3g} {} of the {:g} mm beam", nx, layers,
+                          tri ? "x 2 triangles" : "quadrilaterals", c.length);
+    return e;
+  }
+  const double per_hex = direct ? screen_bytes_per_hex_direct : screen_bytes_per_hex_iterative;
+  if (c.hole_radius > 0)
+  {
+    // gmsh grades from hole_size within about 4 radii of the hole's edge to
+    // size elsewhere, and puts at least one cell through each ply: count
+    // hexahedron-sized volumes of either size, about 6 tetrahedra each.
+    const double r = c.hole_radius;
+    const double near = std::min(c.length * c.width, 3.14159265358979 * 25 * r * r);
+    double hexes = 0;
+    for (const auto& p : c.plies)
+      hexes += near / (s.hole_size * s.hole_size) * count(p.thickness, s.hole_size) +
+               c.length * c.width / (s.cell_size * s.cell_size) * count(p.thickness, s.cell_size);
+    e.cells = 6 * hexes;
+    e.bytes = hexes * per_hex;
+    e.shape = fmt::format("about {:.3g} tetrahedra (gmsh, graded from hole_size {:g} mm)", e.cells,
+                          s.hole_size);
+    return e;
+  }
+  const double ny = count(c.width, s.cell_size);
+  const bool tet = s.cell == "tet";
+  e.cells = nx * ny * layers * (tet ? 6 : 1);
+  e.bytes = nx * ny * layers * per_hex;
+  e.shape = fmt::format("{:.3g} x {:.3g} x {:.3g} {} of the {:g} x {:g} mm plate", nx, ny, layers,
+                        tet ? "x 6 tetrahedra" : "hexahedra", c.length, c.width);
+  return e;
+}
+
 Case read_case(const std::filesystem::path& file)
 {
   const std::string fname = file.string();
@@ -214,15 +287,15 @@ Case read_case(const std::filesystem::path& file)
     c.structure = Structure::beam;
   else
     st.fail("type", "unknown structure (plate: a 3D solid; beam: a 2D plane-stress section)");
-  c.length = st.positive("length");
-  c.width = st.positive("width");
+  c.length = read_length(st, "length");
+  c.width = read_length(st, "width");
   if (auto hole = st.optional_table("hole"))
   {
     if (c.structure != Structure::plate)
       st.fail("hole", "a hole is for plates (the 3D solid)");
     const auto ctr = hole->numbers("center", 2);
     c.hole_center = {ctr[0], ctr[1]};
-    c.hole_radius = hole->positive("radius");
+    c.hole_radius = read_length(*hole, "radius");
     const double px = std::clamp(ctr[0], 0.0, c.length), py = std::clamp(ctr[1], 0.0, c.width);
     if (std::hypot(px - ctr[0], py - ctr[1]) >= c.hole_radius)
       hole->fail("center", "the hole lies off the plate");
@@ -321,8 +394,8 @@ Case read_case(const std::filesystem::path& file)
 
   if (auto it = top.optional_table("interface"))
   {
-    c.interface.normal = it->positive("normal_strength");
-    c.interface.shear = it->positive("shear_strength");
+    c.interface.normal = material::read_strength(*it, "normal_strength");
+    c.interface.shear = material::read_strength(*it, "shear_strength");
     it->finish();
   }
   for (const auto& t : top.tables("plasticity"))
@@ -331,7 +404,7 @@ Case read_case(const std::filesystem::path& file)
     p.material = t.string("material");
     if (!c.materials.count(p.material))
       t.fail("material", "no ply is of this material");
-    p.yield = t.positive("yield", 0.0);
+    p.yield = material::read_strength(t, "yield", 0.0);
     p.hardening = t.number("hardening", 0.0);
     if (!(p.hardening >= 0) || !std::isfinite(p.hardening))
       t.fail("hardening", "must be >= 0 (MPa)");
@@ -341,6 +414,7 @@ Case read_case(const std::filesystem::path& file)
 
   // Screening settings
   auto& s = c.screen;
+  std::optional<TableReader> mesh_table;
   if (auto sc = top.optional_table("screen"))
   {
     if (sc->has("measures"))
@@ -358,13 +432,10 @@ Case read_case(const std::filesystem::path& file)
     s.margin = sc->number("margin", 0.0);
     if (!(s.margin >= 0) || !std::isfinite(s.margin))
       sc->fail("margin", "must be >= 0 (mm)");
-    s.steps = static_cast<int>(sc->integer("steps", s.steps));
-    if (s.steps < 1 || s.steps > 10000)
-      sc->fail("steps", "must lie in [1, 10000]");
+    s.steps = static_cast<int>(sc->integer("steps", s.steps, 1, 10000));
     s.tolerance = sc->positive("tolerance", s.tolerance);
-    s.max_iterations = static_cast<int>(sc->integer("max_iterations", s.max_iterations));
-    if (s.max_iterations < 1)
-      sc->fail("max_iterations", "must be >= 1");
+    s.max_iterations =
+        static_cast<int>(sc->integer("max_iterations", s.max_iterations, 1, max_newton_iterations));
     s.mode = sc->string("mode", s.mode);
     if (s.mode != "static" && s.mode != "newmark")
       sc->fail("mode", "static (the load envelope, quasi-static) or newmark (implicit dynamics "
@@ -392,19 +463,18 @@ Case read_case(const std::filesystem::path& file)
     s.plasticity = sc->boolean("plasticity", s.plasticity);
     if (auto m = sc->optional_table("mesh"))
     {
-      s.cell_size = m->positive("size", s.cell_size);
-      s.cells_per_ply = static_cast<int>(m->integer("cells_per_ply", s.cells_per_ply));
-      if (s.cells_per_ply < 1 || s.cells_per_ply > 64)
-        m->fail("cells_per_ply", "must lie in [1, 64]");
+      s.cell_size = read_length(*m, "size", s.cell_size);
+      s.cells_per_ply = static_cast<int>(m->integer("cells_per_ply", s.cells_per_ply, 1, 64));
       const bool beam = c.structure == Structure::beam;
       s.cell = m->string("cell", beam ? "quad" : (c.hole_radius > 0 ? "tet" : "hex"));
       if (c.hole_radius > 0 && s.cell != "tet")
         m->fail("cell", "a plate with a hole is meshed with tetrahedra (cell = \"tet\")");
-      s.hole_size = m->positive("hole_size", 0.25 * s.cell_size);
+      s.hole_size = read_length(*m, "hole_size", 0.25 * s.cell_size);
       if (beam ? (s.cell != "quad" && s.cell != "tri") : (s.cell != "hex" && s.cell != "tet"))
         m->fail("cell",
                 beam ? "a beam is meshed with quad or tri" : "a plate is meshed with hex or tet");
       m->finish();
+      mesh_table = m;
     }
     else
     {
@@ -417,6 +487,36 @@ Case read_case(const std::filesystem::path& file)
   {
     s.cell = c.structure == Structure::beam ? "quad" : (c.hole_radius > 0 ? "tet" : "hex");
     s.hole_size = 0.25 * s.cell_size;
+  }
+
+  // The size of the mesh, before anything allocates it.
+  {
+    const MeshEstimate e = estimate_mesh(c);
+    const double memory = physical_memory();
+    const bool too_many = !(e.cells <= max_screen_cells);
+    if (too_many || (memory > 0 && !(e.bytes <= memory)))
+    {
+      const std::string why =
+          too_many
+              ? fmt::format("more than the limit of {:.0f} cells (dolfinx's 32-bit cell "
+                            "numbers)",
+                            max_screen_cells)
+              : fmt::format("more than the machine's physical memory of {:.3g} GB", memory / 1e9);
+      const std::string msg = fmt::format(
+          "the mesh would have {:.3g} cells ({}) and need about {:.3g} GB ({:.0f} kB a {} with "
+          "the {} solver, measured), {}: use a coarser mesh",
+          e.cells, e.shape, e.bytes / 1e9,
+          (c.structure == Structure::beam ? screen_bytes_per_quad
+           : s.linear_solver == "direct"  ? screen_bytes_per_hex_direct
+                                          : screen_bytes_per_hex_iterative) /
+              1e3,
+          c.structure == Structure::beam ? "quadrilateral" : "hexahedron", s.linear_solver, why);
+      if (mesh_table && mesh_table->has("size"))
+        mesh_table->fail("size", msg);
+      if (mesh_table && mesh_table->has("cells_per_ply"))
+        mesh_table->fail("cells_per_ply", msg);
+      st.fail("length", msg);
+    }
   }
 
   // What the measures and the plasticity need of the materials.

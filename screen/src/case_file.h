@@ -140,8 +140,42 @@ struct Case
   const PlasticityOf* plasticity_of(const std::string& material) const;
 };
 
+/// The range of every length of a case (mm): the structure, plies, hole,
+/// load patches and cell sizes. Beyond it volumes under- or overflow.
+inline constexpr double min_length = 1e-6, max_length = 1e6;
+
+/// The most Newton iterations a load step may be given.
+inline constexpr long max_newton_iterations = 1000;
+
+/// Memory of the screen per cell, bytes, measured with /usr/bin/time on the
+/// bundled plate (examples/plate_impact/case.toml) at size 2 and 1 mm (5070
+/// and 19635 27-node hexahedra: 355 and 388 kB a cell with the direct solver,
+/// about 100 kB with the iterative one) and a beam of 8000 9-node
+/// quadrilaterals (16 kB a cell). A tetrahedral box has six tetrahedra per
+/// hexahedron and about as many nodes: a sixth of a hexahedron each.
+inline constexpr double screen_bytes_per_hex_direct = 400e3;
+inline constexpr double screen_bytes_per_hex_iterative = 120e3;
+inline constexpr double screen_bytes_per_quad = 20e3;
+/// dolfinx numbers the cells of a rank with 32-bit integers.
+inline constexpr double max_screen_cells = 2147483647.0;
+
+/// The screen's mesh before it is built: its number of cells (an estimate
+/// for a plate with a hole, which gmsh meshes) and the memory the analysis
+/// will take (from the measured bytes per cell above).
+struct MeshEstimate
+{
+  double cells = 0;
+  double bytes = 0;
+  std::string shape; ///< "19 x 13 x 5 hexahedra", for messages
+};
+MeshEstimate estimate_mesh(const Case& c);
+
+/// The machine's physical memory, bytes (0 if unknown).
+double physical_memory();
+
 /// Read and check a case file: every error names the file, key and value
-/// (fdem::InputError).
+/// (fdem::InputError). A mesh of more than max_screen_cells cells, or one
+/// whose estimated memory exceeds the physical memory, is refused.
 Case read_case(const std::filesystem::path& file);
 
 } // namespace fdem::screen

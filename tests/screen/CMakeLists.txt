@@ -84,6 +84,23 @@ if(FDEM_HAVE_SCREEN)
     ARGS ${_screen_data}/bad_threshold.toml --out ${_screen_out}/bad)
   fdem_screen_cli_test(load_on_no_boundary 2 "bad_load[.]toml:25:10: loads[[]0[]][.]center = [[]60, 20[]]: .*loads no boundary"
     ARGS ${_screen_data}/bad_load.toml --out ${_screen_out}/bad)
+  # Nonsense input from the mutation sweep: exit code 2 and the limit.
+  fdem_screen_cli_test(tiny_shear_strength 2 "tiny_shear_strength[.]toml:[0-9]+:[0-9]+: interface[.]shear_strength = 1e-300: a strength must lie in [[]0[.]001, 1e[+]06[]] MPa"
+    ARGS ${_screen_data}/tiny_shear_strength.toml --out ${_screen_out}/bad)
+  fdem_screen_cli_test(steps_overflow 2 "steps_overflow[.]toml:[0-9]+:[0-9]+: screen[.]steps = 4294967298: must lie in [[]1, 10000[]]"
+    ARGS ${_screen_data}/steps_overflow.toml --out ${_screen_out}/bad)
+  fdem_screen_cli_test(cells_per_ply_overflow 2 "cells_per_ply_overflow[.]toml:[0-9]+:[0-9]+: screen[.]mesh[.]cells_per_ply = 4294967297: must lie in [[]1, 64[]]"
+    ARGS ${_screen_data}/cells_per_ply_overflow.toml --out ${_screen_out}/bad)
+  fdem_screen_cli_test(huge_length 2 "huge_length[.]toml:[0-9]+:[0-9]+: structure[.]length = 1e[+]308: a length must lie in [[]1e-06, 1e[+]06[]] mm"
+    ARGS ${_screen_data}/huge_length.toml --out ${_screen_out}/bad)
+  fdem_screen_cli_test(subnormal_size 2 "subnormal_size[.]toml:[0-9]+:[0-9]+: screen[.]mesh[.]size = 1e-320: must be a positive normal number"
+    ARGS ${_screen_data}/subnormal_size.toml --out ${_screen_out}/bad)
+  fdem_screen_cli_test(mesh_too_many_cells 2 "mesh_too_many_cells[.]toml:[0-9]+:[0-9]+: screen[.]mesh[.]size = 0[.]001: the mesh would have 4[.]8e[+]09 cells [(]4e[+]04 x 4e[+]04 x 3 hexahedra .*more than the limit of 2147483647 cells"
+    ARGS ${_screen_data}/mesh_too_many_cells.toml --out ${_screen_out}/bad)
+  fdem_screen_cli_test(mesh_too_much_memory 2 "mesh_too_much_memory[.]toml:[0-9]+:[0-9]+: screen[.]mesh[.]size = 0[.]01: the mesh would have 4[.]8e[+]07 cells .* and need about 1[.]92e[+]04 GB [(]400 kB a hexahedron with the direct solver, measured[)], more than the machine's physical memory of [0-9.e+]+ GB"
+    ARGS check ${_screen_data}/mesh_too_much_memory.toml)
+  fdem_screen_cli_test(long_plate 2 "long_plate[.]toml:[0-9]+:[0-9]+: structure[.]length = 1000000: the mesh would have 3e[+]07 cells .*more than the machine's physical memory"
+    ARGS ${_screen_data}/long_plate.toml --out ${_screen_out}/bad)
 endif()
 
 # The workflow's maps of the plate case, checked against region.json.
