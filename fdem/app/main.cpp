@@ -5,7 +5,7 @@
 ///   fdem materials                 list the bundled material library
 ///
 /// Exit codes: 0 success, 1 runtime error, 2 bad input, 3 diverged run,
-/// 4 interrupted (see docs/cli.md).
+/// 4 interrupted, 5 out of memory (see docs/cli.md).
 
 #include "core/error.h"
 #include "core/version.h"
@@ -19,6 +19,7 @@
 #include <omp.h>
 
 #include <cstdio>
+#include <new>
 
 namespace
 {
@@ -139,6 +140,12 @@ int main(int argc, char** argv)
   {
     std::fprintf(stderr, "error: %s\n", e.what());
     return code(fdem::ExitCode::input_error);
+  }
+  catch (const std::bad_alloc&)
+  {
+    std::fprintf(stderr, "error: out of memory (an allocation failed): the model needs more "
+                         "memory than this machine or process may use\n");
+    return code(fdem::ExitCode::out_of_memory);
   }
   catch (const std::exception& e)
   {

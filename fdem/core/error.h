@@ -17,7 +17,8 @@ enum class ExitCode : int
   runtime_error = 1, ///< I/O failure or internal error
   input_error = 2,   ///< malformed or inconsistent input
   diverged = 3,      ///< the run blew up (NaN or energy growth)
-  interrupted = 4    ///< stopped by SIGINT/SIGTERM, results finalised
+  interrupted = 4,   ///< stopped by SIGINT/SIGTERM, results finalised
+  out_of_memory = 5  ///< an allocation failed (std::bad_alloc): the machine, not the input
 };
 
 /// Bad input: model file, mesh, material library or command line.
