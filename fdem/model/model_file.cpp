@@ -343,6 +343,9 @@ Model read_model(const std::filesystem::path& path)
       const auto sid = static_cast<std::int32_t>(model.sections.size());
       for (auto c : g.cells)
       {
+        if (owner[c] == sid)
+          p.fail("group", fmt::format("the group lists cell {} twice (a duplicate element in {})",
+                                      c, model.mesh.source));
         if (owner[c] >= 0)
           p.fail("group", fmt::format("cell {} already belongs to part '{}'", c,
                                       model.sections[owner[c]].name));

@@ -389,3 +389,8 @@ fdem_cli_test(end_time_too_many_steps 2
 fdem_cli_test(material_library_not_toml 2
               "material_library_not_toml[.]toml:[0-9]+:[0-9]+: material_library = 'rect[.]geo': cannot read it: [^ ]*rect[.]geo:1:1: TOML syntax error"
               ARGS check ${D}/material_library_not_toml.toml)
+# Found by the fuzzer (tests/fuzz): a duplicated element line made the model
+# reader index a part not made yet (SIGSEGV).
+fdem_cli_test(duplicate_element 2
+              "duplicate_element[.]toml:[0-9]+:[0-9]+: parts.0.[.]group = 'plate': the group lists cell [0-9]+ twice [(]a duplicate element in [^ ]*duplicate_element[.]msh[)]"
+              ARGS check ${D}/duplicate_element.toml)
