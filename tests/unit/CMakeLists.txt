@@ -1,6 +1,7 @@
 fdem_add_gtest(test_unit_material SOURCES test_material.cpp LABELS unit)
 fdem_add_gtest(test_unit_solver SOURCES test_solver.cpp LABELS unit)
 fdem_add_gtest(test_unit_model_file SOURCES test_model_file.cpp LABELS unit)
+fdem_add_gtest(test_unit_toml_reader SOURCES test_toml_reader.cpp LABELS unit)
 fdem_add_gtest(test_unit_contact SOURCES test_contact.cpp LABELS unit)
 fdem_add_gtest(test_unit_cohesive SOURCES test_cohesive.cpp LABELS unit)
 fdem_add_gtest(test_unit_driver SOURCES test_driver.cpp LABELS unit)
