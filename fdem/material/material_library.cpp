@@ -27,6 +27,11 @@ double read_strength(const io::TableReader& t, std::string_view key, double fall
   return t.has(key) ? read_strength(t, key) : (t.accept(key), fallback);
 }
 
+double read_angle(const io::TableReader& t, std::string_view key, double fallback)
+{
+  return t.bounded(key, fallback, -max_angle, max_angle, "a fibre angle in degrees");
+}
+
 ElasticMaterial parse_material(const io::TableReader& t, const std::string& name)
 {
   ElasticMaterial m;

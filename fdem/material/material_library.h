@@ -28,6 +28,14 @@ inline constexpr double min_strength = 1e-3, max_strength = 1e6;
 double read_strength(const io::TableReader& t, std::string_view key);
 double read_strength(const io::TableReader& t, std::string_view key, double fallback);
 
+/// The range of a fibre angle, degrees: any orientation, and no angle whose
+/// conversion to radians overflows.
+inline constexpr double max_angle = 360;
+
+/// A fibre angle in degrees under `key` (`fallback` when absent), in
+/// [-max_angle, max_angle].
+double read_angle(const io::TableReader& t, std::string_view key, double fallback);
+
 /// Read a library file whose top-level tables are materials.
 MaterialLibrary read_material_library(const std::filesystem::path& file);
 

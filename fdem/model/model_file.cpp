@@ -290,7 +290,7 @@ Model read_model(const std::filesystem::path& path)
         p.fail("thickness", "is for 2D meshes; a 3D part's thickness is that of its mesh");
       else
         s.thickness = 1.0;
-      const double angle = p.number("angle", 0.0);
+      const double angle = material::read_angle(p, "angle", 0.0);
       s.Q = material::rotate(material::plane_stress_stiffness(it->second), angle);
       s.C = material::rotate_about_z(material::stiffness_3d(it->second), angle);
       const std::string body = p.string("body", "continuum");

@@ -939,6 +939,10 @@ ScreenResult run_screen(MPI_Comm comm, const Case& c, const RunOptions& opt)
   }
   assemble_residual();
   const double fref = dolfinx::la::norm(b);
+  if (!std::isfinite(fref))
+    throw InputError(fmt::format("{}: the loads' force on the mesh is not finite (|F| = {:g}): a "
+                                 "force or a length is out of range",
+                                 c.file.string(), fref));
   if (!(fref > 0))
     throw InputError(
         fmt::format("{}: the loads give no force on the free degrees of freedom (every loaded "

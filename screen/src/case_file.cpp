@@ -76,6 +76,9 @@ void read_layup(const TableReader& t, const material::MaterialLibrary& lib, Case
       ply.material = p.string("material", fallback);
       check_material(p, "material", ply.material);
       ply.angle = p.number("angle");
+      if (std::abs(ply.angle) > material::max_angle)
+        p.fail("angle", fmt::format("must lie in [{:g}, {:g}]: a fibre angle in degrees",
+                                    -material::max_angle, material::max_angle));
       ply.thickness = read_length(p, "thickness");
       p.finish();
       c.plies.push_back(ply);
@@ -84,6 +87,11 @@ void read_layup(const TableReader& t, const material::MaterialLibrary& lib, Case
   else
   {
     const auto angles = t.numbers("angles");
+    for (std::size_t i = 0; i < angles.size(); ++i)
+      if (std::abs(angles[i]) > material::max_angle)
+        t.fail("angles", fmt::format("ply {} has the angle {:g}: a fibre angle in degrees must lie "
+                                     "in [{:g}, {:g}]",
+                                     i + 1, angles[i], -material::max_angle, material::max_angle));
     std::vector<double> th;
     const toml::node* n = t.node("thickness");
     if (!n)
@@ -375,6 +383,10 @@ Case read_case(const std::filesystem::path& file)
       t.fail("center",
              "a center needs a radius or half_size (without them the whole face is loaded)");
     const auto f = t.numbers("force", 3);
+    for (double v : f)
+      if (std::abs(v) > max_force)
+        t.fail("force",
+               fmt::format("a component of {:g} N is beyond the limit {:g} N", v, max_force));
     l.force = {f[0], f[1], f[2]};
     if (f[0] == 0 && f[1] == 0 && f[2] == 0)
       t.fail("force", "the force is zero");

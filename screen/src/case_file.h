@@ -144,6 +144,10 @@ struct Case
 /// load patches and cell sizes. Beyond it volumes under- or overflow.
 inline constexpr double min_length = 1e-6, max_length = 1e6;
 
+/// The largest magnitude of a load's force component, N: about the weight of
+/// 100 million tonnes; far beyond it the tractions and residuals overflow.
+inline constexpr double max_force = 1e12;
+
 /// The most Newton iterations a load step may be given.
 inline constexpr long max_newton_iterations = 1000;
 

@@ -394,3 +394,7 @@ fdem_cli_test(material_library_not_toml 2
 fdem_cli_test(duplicate_element 2
               "duplicate_element[.]toml:[0-9]+:[0-9]+: parts.0.[.]group = 'plate': the group lists cell [0-9]+ twice [(]a duplicate element in [^ ]*duplicate_element[.]msh[)]"
               ARGS check ${D}/duplicate_element.toml)
+# A fibre angle of 1e308 degrees overflowed on its way to radians (NaN stiffness).
+fdem_cli_test(angle_huge 2
+              "angle_huge[.]toml:[0-9]+:[0-9]+: parts.0.[.]angle = 1e[+]308: must lie in [[]-360, 360[]]: a fibre angle in degrees"
+              ARGS check ${D}/angle_huge.toml)

@@ -99,6 +99,12 @@ if(FDEM_HAVE_SCREEN)
     ARGS ${_screen_data}/mesh_too_many_cells.toml --out ${_screen_out}/bad)
   fdem_screen_cli_test(mesh_too_much_memory 2 "mesh_too_much_memory[.]toml:[0-9]+:[0-9]+: screen[.]mesh[.]size = 0[.]01: the mesh would have 4[.]8e[+]07 cells .* and need about 1[.]92e[+]04 GB [(]400 kB a hexahedron with the direct solver, measured[)], more than the machine's physical memory of [0-9.e+]+ GB"
     ARGS check ${_screen_data}/mesh_too_much_memory.toml)
+  # Found by the fuzzer (tests/fuzz): a ply angle of -1e308 (Newton diverged,
+  # exit 1) and a force of 1e308 N ("the loads give no force").
+  fdem_screen_cli_test(huge_angle 2 "huge_angle[.]toml:[0-9]+:[0-9]+: layup[.]angles = [[]-1e[+]308[]]: ply 1 has the angle -1e[+]308: a fibre angle in degrees must lie in [[]-360, 360[]]"
+    ARGS ${_screen_data}/huge_angle.toml --out ${_screen_out}/bad)
+  fdem_screen_cli_test(huge_force 2 "huge_force[.]toml:[0-9]+:[0-9]+: loads[[]0[]][.]force = [[]1e[+]308, 0, 0[]]: a component of 1e[+]308 N is beyond the limit 1e[+]12 N"
+    ARGS ${_screen_data}/huge_force.toml --out ${_screen_out}/bad)
   fdem_screen_cli_test(long_plate 2 "long_plate[.]toml:[0-9]+:[0-9]+: structure[.]length = 1000000: the mesh would have 3e[+]07 cells .*more than the machine's physical memory"
     ARGS ${_screen_data}/long_plate.toml --out ${_screen_out}/bad)
 endif()
