@@ -58,8 +58,10 @@ std::string value_text(const toml::node* node)
 
 toml::table parse_toml_file(const std::string& file)
 {
-  if (!std::filesystem::exists(file))
-    throw InputError(fmt::format("{}: file does not exist", file));
+  std::error_code ec;
+  if (!std::filesystem::exists(file, ec))
+    throw InputError(ec ? fmt::format("{}: cannot access the file: {}", file, ec.message())
+                        : fmt::format("{}: file does not exist", file));
   try
   {
     return toml::parse_file(file);

@@ -27,6 +27,15 @@ double read_strength(const io::TableReader& t, std::string_view key, double fall
   return t.has(key) ? read_strength(t, key) : (t.accept(key), fallback);
 }
 
+double read_fracture_energy(const io::TableReader& t, std::string_view key)
+{
+  const double v = t.positive(key);
+  if (v < min_fracture_energy || v > max_fracture_energy)
+    t.fail(key, fmt::format("a fracture energy must lie in [{:g}, {:g}] N/mm", min_fracture_energy,
+                            max_fracture_energy));
+  return v;
+}
+
 double read_angle(const io::TableReader& t, std::string_view key, double fallback)
 {
   return t.bounded(key, fallback, -max_angle, max_angle, "a fibre angle in degrees");

@@ -28,6 +28,16 @@ inline constexpr double min_strength = 1e-3, max_strength = 1e6;
 double read_strength(const io::TableReader& t, std::string_view key);
 double read_strength(const io::TableReader& t, std::string_view key, double fallback);
 
+/// The range of every fracture energy (N/mm) an input file gives: 1e-6 N/mm
+/// (1 mJ/m^2, below any solid's surface energy) to 1e6 N/mm (1e9 J/m^2,
+/// four orders above the toughest metals). Beyond it the cohesive zone
+/// length E Gc / strength^2 and the softening strains over- or underflow.
+inline constexpr double min_fracture_energy = 1e-6, max_fracture_energy = 1e6;
+
+/// A fracture energy in N/mm under `key` (required), within
+/// [min_fracture_energy, max_fracture_energy], else an InputError.
+double read_fracture_energy(const io::TableReader& t, std::string_view key);
+
 /// The range of a fibre angle, degrees: any orientation, and no angle whose
 /// conversion to radians overflows.
 inline constexpr double max_angle = 360;

@@ -217,7 +217,8 @@ void scan(const std::filesystem::path& file, std::set<std::filesystem::path>& se
     std::filesystem::path target(arg.text);
     if (target.is_relative())
       target = file.parent_path() / target;
-    if (!std::filesystem::is_regular_file(target))
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(target, ec))
       refuse(file, t.line,
              fmt::format("'{}' of {}, which does not exist (a file written while meshing cannot "
                          "be checked for commands)",

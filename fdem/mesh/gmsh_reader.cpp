@@ -482,8 +482,10 @@ std::uint64_t default_memory_limit()
 Mesh read_gmsh(const std::filesystem::path& path, const ReadOptions& options)
 {
   const std::string file = path.string();
-  if (!std::filesystem::exists(path))
-    throw InputError(fmt::format("{}: mesh file does not exist", file));
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec))
+    throw InputError(ec ? fmt::format("{}: cannot access the mesh file: {}", file, ec.message())
+                        : fmt::format("{}: mesh file does not exist", file));
   const auto ext = path.extension().string();
   if (ext != ".msh" && ext != ".geo")
     throw InputError(fmt::format("{}: mesh file must be a gmsh .msh or .geo file", file));

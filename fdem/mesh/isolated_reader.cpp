@@ -222,7 +222,15 @@ std::string setup_child(pid_t parent, int result_fd, const ChildLimits& limits)
     const std::uint64_t have = address_space();
     const std::uint64_t cap = std::numeric_limits<rlim_t>::max();
     const std::uint64_t want = have > cap - limits.memory_bytes ? cap : have + limits.memory_bytes;
-    const rlimit as{static_cast<rlim_t>(want), static_cast<rlim_t>(want)};
+    // A limit the parent already has (ulimit -v, a test harness) is kept
+    // when it is lower: a process may lower its limits, never raise them.
+    rlimit as{static_cast<rlim_t>(want), static_cast<rlim_t>(want)};
+    rlimit current{};
+    if (::getrlimit(RLIMIT_AS, &current) == 0)
+    {
+      as.rlim_cur = std::min(as.rlim_cur, current.rlim_cur);
+      as.rlim_max = std::min(as.rlim_max, current.rlim_max);
+    }
     if (::setrlimit(RLIMIT_AS, &as) != 0)
       return std::string("cannot limit the memory of the process that reads the mesh: ") +
              std::strerror(errno);

@@ -231,8 +231,13 @@ Model read_model(const std::filesystem::path& path)
   {
     const std::string mesh_file = top.string("mesh");
     const auto mp = resolve(mesh_file);
-    if (!std::filesystem::exists(mp))
-      top.fail("mesh", fmt::format("mesh file {} does not exist", mp.string()));
+    // The non-throwing test: a name the system refuses (too long, say) is
+    // an input error like a missing file.
+    std::error_code ec;
+    if (!std::filesystem::exists(mp, ec))
+      top.fail("mesh",
+               ec ? fmt::format("cannot access the mesh file {}: {}", mp.string(), ec.message())
+                  : fmt::format("mesh file {} does not exist", mp.string()));
     model.mesh = mesh::read_gmsh(mp, meshing_options(top));
     mesh::reorder_for_locality(model.mesh);
   }
@@ -334,8 +339,8 @@ Model read_model(const std::filesystem::path& path)
         sf.Qm = material::plane_stress_stiffness(it->second);
         sf.Cm = material::stiffness_3d(it->second);
         sf.E1 = it->second.E1, sf.E2 = it->second.E2, sf.G12 = it->second.G12;
-        sf.Gf_fibre = f->positive("fracture_energy_fibre");
-        sf.Gf_matrix = f->positive("fracture_energy_matrix");
+        sf.Gf_fibre = material::read_fracture_energy(*f, "fracture_energy_fibre");
+        sf.Gf_matrix = material::read_fracture_energy(*f, "fracture_energy_matrix");
         const std::string bw = f->string("band_width", "across_crack");
         if (gd == 2 && bw != "across_crack" && bw != "sqrt_area")
           f->fail("band_width", "must be 'across_crack' (the element's width across the crack) "
@@ -796,6 +801,11 @@ Model read_model(const std::filesystem::path& path)
       sp.body_b = body_ref(t, "bodies", model, names[1]);
       sp.name = fmt::format("{}-{}", names[0], names[1]);
       sp.tolerance = t.positive("tolerance");
+      if (sp.tolerance > extent)
+        t.fail("tolerance",
+               fmt::format("must be at most the extent of the mesh ({:g} mm): the largest gap "
+                           "between the faces of a bond",
+                           extent));
       sp.transition = t.boolean("transition", false);
       sp.law.penalty = t.positive("penalty");
       if (sp.transition)
@@ -808,9 +818,11 @@ Model read_model(const std::filesystem::path& path)
       {
         sp.law.normal_strength = material::read_strength(t, "normal_strength");
         sp.law.shear_strength = material::read_strength(t, "shear_strength");
-        sp.law.GIc = t.positive("GIc");
-        sp.law.GIIc = t.positive("GIIc");
-        sp.law.eta = t.positive("eta", 1.0);
+        sp.law.GIc = material::read_fracture_energy(t, "GIc");
+        sp.law.GIIc = material::read_fracture_energy(t, "GIIc");
+        // Measured Benzeggagh-Kenane and power-law exponents lie in about
+        // [0.5, 5]; beyond 100 the mixed-mode terms over- or underflow.
+        sp.law.eta = t.bounded("eta", 1.0, 1e-3, 100, "a mixed-mode exponent");
         const std::string mm = t.string("mixed_mode", "benzeggagh-kenane");
         if (mm == "benzeggagh-kenane")
           sp.law.mixed_mode = contact::MixedMode::benzeggagh_kenane;

@@ -417,6 +417,22 @@ fdem_cli_test(duplicate_element 2
 fdem_cli_test(angle_huge 2
               "angle_huge[.]toml:[0-9]+:[0-9]+: parts.0.[.]angle = 1e[+]308: must lie in [[]-360, 360[]]: a fibre angle in degrees"
               ARGS check ${D}/angle_huge.toml)
+# Found by a longer sweep (seed 5): a fracture energy of 1e308 (a cohesive
+# zone of inf mm in the report), a bond search tolerance of 4294967297 mm
+# (every node bonded to every face: the run diverged), a mesh name longer
+# than the system allows (a filesystem exception, exit 1).
+fdem_cli_test(interface_huge_gic 2
+              "interface_huge_gic[.]toml:[0-9]+:[0-9]+: interfaces.0.[.]GIc = 1e[+]308: a fracture energy must lie in [[]1e-06, 1e[+]06[]] N/mm"
+              ARGS check ${D}/interface_huge_gic.toml)
+fdem_cli_test(interface_huge_eta 2
+              "interface_huge_eta[.]toml:[0-9]+:[0-9]+: interfaces.0.[.]eta = 1e[+]308: must lie in [[]0[.]001, 100[]]: a mixed-mode exponent"
+              ARGS check ${D}/interface_huge_eta.toml)
+fdem_cli_test(interface_huge_tolerance 2
+              "interface_huge_tolerance[.]toml:[0-9]+:[0-9]+: interfaces.0.[.]tolerance = 4294967297: must be at most the extent of the mesh [(]10 mm[)]"
+              ARGS check ${D}/interface_huge_tolerance.toml)
+fdem_cli_test(mesh_name_too_long 2
+              "mesh_name_too_long[.]toml:[0-9]+:[0-9]+: mesh = 'x+[.][.][.]: cannot access the mesh file .*: File name too long"
+              ARGS check ${D}/mesh_name_too_long.toml)
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/mesh_inputs.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/user_reports.cmake)

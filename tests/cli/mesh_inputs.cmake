@@ -75,3 +75,13 @@ fdem_cli_test(mesh_memory_limit 2
 fdem_cli_test(mesh_exit 2
               "exit[.]geo: gmsh ended while meshing the geometry without a result [(]exit status 0[)]: the script calls Exit"
               ARGS check ${M}/exit.toml)
+
+# Under an address-space limit set by whoever starts fdem (ulimit -v, a test
+# harness) lower than the reader's own, the reader keeps the lower one.
+add_test(NAME cli.mesh_under_ulimit
+         COMMAND ${CMAKE_COMMAND}
+                 "-DCMD=/bin/sh;-c;ulimit -v 8000000 && exec \"$<TARGET_FILE:fdem_cli>\" check ${M}/square_ulimit.toml"
+                 "-DEXPECT_CODE=0" "-DREGEX=mesh .*square[.]msh: 4 nodes, 2 triangles"
+                 -P ${FDEM_CLI_SCRIPT}
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(cli.mesh_under_ulimit PROPERTIES LABELS cli TIMEOUT 60)

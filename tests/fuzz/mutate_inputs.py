@@ -12,7 +12,8 @@ end cleanly:
 - no death by a signal and no timeout;
 - an exit code of the documented set (docs/cli.md): 0, 2, 3, 4, 5 for fdem;
   0, 1, 2, 5 for fdem-screen (1: Newton did not converge);
-- a failure prints one line on stderr, and it starts with "error: ";
+- a failure prints one line on stderr, and it starts with "error: " (after
+  the model's warnings, one line each starting with "warning: ");
 - a check that succeeds prints no "inf" or "nan" in its summary;
 - a run that succeeds wrote energy.csv and history.csv without NaN or inf,
   and a run.json (fdem) or region.json (fdem-screen) that parses.
@@ -452,7 +453,8 @@ def run_command(cmd, cwd, timeout, env, limit):
 
 
 def error_lines_ok(err):
-    lines = [l for l in err.splitlines() if l.strip()]
+    # The model's warnings (one line each, "warning: ...") may come first.
+    lines = [l for l in err.splitlines() if l.strip() and not l.startswith("warning: ")]
     if len(lines) != 1:
         return f"stderr has {len(lines)} lines, not one: " + " | ".join(l[:100] for l in lines[:4])
     if not lines[0].startswith("error: "):
