@@ -35,3 +35,11 @@ add_subdirectory(cli)
 add_subdirectory(examples)
 add_subdirectory(screen)
 add_subdirectory(fuzz)
+
+# The library's layering on its #include graph: the input description
+# (model/model.h) reaches no implementation header; the 2D and 3D element
+# sets do not include each other (tests/layering/check_layering.py).
+add_test(NAME layering.includes
+         COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering.py
+                 --root ${PROJECT_SOURCE_DIR}/fdem)
+set_tests_properties(layering.includes PROPERTIES LABELS unit TIMEOUT 60)

@@ -5,6 +5,7 @@
 /// no rebonding. Transition interfaces are bonds that never fail.
 
 #include "contact/cohesive_law.h"
+#include "contact/interface_spec.h"
 #include "mesh/bodies.h"
 #include "mesh/crack_former.h"
 
@@ -15,17 +16,6 @@
 
 namespace fdem::contact
 {
-
-struct InterfaceSpec
-{
-  std::int32_t body_a = 0, body_b = 0;
-  CohesiveLaw law;
-  double tolerance = 0;                    ///< largest node-segment distance that bonds, mm
-  bool transition = false;                 ///< never fails (FE/DE transition)
-  std::vector<std::int32_t> cracked_nodes; ///< nodes whose bonds start failed (sorted)
-  std::string name;                        ///< for messages
-  std::string crack_where;                 ///< "file:line:col" of initial_crack, for messages
-};
 
 struct BondStats
 {

@@ -4,6 +4,7 @@
 /// phase with a skin (Verlet list), and exact conservation of linear and
 /// angular momentum.
 
+#include "contact/contact_law.h"
 #include "mesh/bodies.h"
 
 #include <cstdint>
@@ -12,14 +13,6 @@
 
 namespace fdem::contact
 {
-
-/// The contact law of one pair of bodies (eq 15): tractions alpha * gap.
-struct ContactLaw
-{
-  double normal_penalty = 0;     ///< alpha_n, N/mm^3 (traction per unit gap)
-  double tangential_penalty = 0; ///< alpha_t, N/mm^3
-  double friction = 0;           ///< Coulomb coefficient mu
-};
 
 /// Counters of the last step.
 struct ContactStats

@@ -27,7 +27,8 @@
 
 #include "element/block_schedule.h"
 #include "element/element_set.h"
-#include "element/tri3_plane_stress.h"
+#include "element/failure_state.h"
+#include "element/section.h"
 #include "material/hoffman.h"
 #include "mesh/mesh.h"
 

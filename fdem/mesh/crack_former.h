@@ -29,19 +29,14 @@
 /// edges. A crack therefore opens where it reaches a free boundary or meets
 /// another crack, and stays closed (flagged, not separated) at a tip.
 
+#include "mesh/crack_method.h"
+
 #include <cstdint>
 #include <span>
 #include <vector>
 
 namespace fdem::mesh
 {
-
-enum class CrackMethod : std::uint8_t
-{
-  none,    ///< failed cells keep their place; no crack is formed
-  split,   ///< through the cell, Figure 4
-  separate ///< along an existing edge (node separation)
-};
 
 /// A crack to form through `cell` (reference configuration), along the
 /// unit direction (dx, dy).

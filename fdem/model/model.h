@@ -2,9 +2,9 @@
 /// A model resolved to mesh indices: what the solver needs, nothing of the
 /// file it came from except names for messages and output.
 
-#include "contact/bonded_interface.h"
-#include "contact/penalty_contact.h"
-#include "element/tri3_plane_stress.h"
+#include "contact/contact_law.h"
+#include "contact/interface_spec.h"
+#include "element/section.h"
 #include "mesh/mesh.h"
 #include "model/time_function.h"
 
