@@ -33,10 +33,19 @@ add_library(fdem
 add_library(fdem::fdem ALIAS fdem)
 target_include_directories(fdem PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
-target_compile_definitions(fdem PRIVATE FDEM_DATA_DIR="${FDEM_DATA_DIR}")
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/fdem>)
+# The material library: in the source tree, and where `cmake --install`
+# puts it (material/material_library.cpp looks next to the program first).
+target_compile_definitions(fdem PRIVATE
+  FDEM_DATA_DIR="${FDEM_DATA_DIR}"
+  FDEM_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/fdem"
+  FDEM_INSTALL_DATA_SUBDIR="${CMAKE_INSTALL_DATADIR}/fdem")
+# The project's warnings and flags reach the targets built here, not the
+# projects that link the installed library.
+target_compile_features(fdem PUBLIC cxx_std_20)
 target_link_libraries(fdem
-  PUBLIC fdem::options OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus fmt::fmt
+  PUBLIC $<BUILD_INTERFACE:fdem_options> OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus fmt::fmt
   PRIVATE Eigen3::Eigen gmsh::gmsh hdf5::hdf5 MPI::MPI_C nlohmann_json::nlohmann_json)
 
 add_executable(fdem_cli app/main.cpp)

@@ -43,3 +43,15 @@ add_test(NAME layering.includes
          COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering.py
                  --root ${PROJECT_SOURCE_DIR}/fdem)
 set_tests_properties(layering.includes PROPERTIES LABELS unit TIMEOUT 60)
+
+# cmake --install, and a project of someone else's that finds the installed
+# package (find_package(fdem), fdem::fdem) and runs the solver with it
+# (tests/install).
+add_test(NAME install.consumer
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/install_test
+                 -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/install/consumer
+                 -DMODEL=${CMAKE_CURRENT_SOURCE_DIR}/data/cli/good.toml
+                 -DFDEM_SOURCE=${PROJECT_SOURCE_DIR}/fdem
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install/install_and_consume.cmake)
+set_tests_properties(install.consumer PROPERTIES LABELS unit TIMEOUT 300)

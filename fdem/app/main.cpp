@@ -120,8 +120,9 @@ int main(int argc, char** argv)
   {
     if (*mats)
     {
-      const auto lib =
-          fdem::material::read_material_library(fdem::material::default_library_path());
+      const auto path = fdem::material::default_library_path();
+      const auto lib = fdem::material::read_material_library(path);
+      std::printf("material library %s (%zu materials)\n", path.c_str(), lib.size());
       for (const auto& [name, m] : lib)
         std::printf("%-16s %-11s E11 %9.6g  E22 %9.6g  G12 %8.6g  nu12 %5.3g  rho %.4g  (%s)\n",
                     name.c_str(), m.orthotropic ? "orthotropic" : "isotropic", m.E1, m.E2, m.G12,

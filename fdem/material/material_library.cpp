@@ -5,7 +5,13 @@
 #include <fmt/format.h>
 
 #include <cstdlib>
+#include <filesystem>
+#include <system_error>
+#include <vector>
 
+#if !defined(FDEM_INSTALL_DATA_DIR) || !defined(FDEM_INSTALL_DATA_SUBDIR)
+#error "FDEM_INSTALL_DATA_DIR and FDEM_INSTALL_DATA_SUBDIR must be defined by the build"
+#endif
 #ifndef FDEM_DATA_DIR
 #error "FDEM_DATA_DIR must be defined by the build"
 #endif
@@ -117,7 +123,22 @@ std::filesystem::path default_library_path()
 {
   if (const char* env = std::getenv("FDEM_MATERIAL_LIBRARY"))
     return env;
-  return std::filesystem::path(FDEM_DATA_DIR) / "materials.toml";
+  // An installed program reads the library installed with it (PREFIX/bin/fdem:
+  // PREFIX/share/fdem/materials.toml, wherever the tree was moved); a
+  // program of the build tree, or one linking the library, the source
+  // tree's, then the one installed at the configured prefix.
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  std::vector<std::filesystem::path> candidates;
+  if (!ec)
+    candidates.push_back(exe.parent_path().parent_path() / FDEM_INSTALL_DATA_SUBDIR /
+                         "materials.toml");
+  candidates.push_back(std::filesystem::path(FDEM_DATA_DIR) / "materials.toml");
+  candidates.push_back(std::filesystem::path(FDEM_INSTALL_DATA_DIR) / "materials.toml");
+  for (const auto& c : candidates)
+    if (std::filesystem::is_regular_file(c, ec))
+      return c;
+  return candidates[candidates.size() - 2]; // the source tree's: named in the error
 }
 
 MaterialLibrary read_file_materials(const io::TableReader& top, const std::filesystem::path& dir)
