@@ -108,22 +108,21 @@ std::string cohesive_law_problem(const CohesiveLaw& law)
     return "the fracture energies must be positive";
   if (!(law.eta > 0))
     return "the Benzeggagh-Kenane exponent must be positive";
-  // The softening branch must exist: final opening beyond the onset.
-  const double gI = 0.5 * law.normal_strength * law.normal_strength / law.penalty;
-  if (!(law.GIc > gI))
-    return fmt::format("GIc = {:g} is below N^2 / (2 K) = {:g}^2 / (2 * {:g}) = {:.6g}: the "
+  // The softening branch must exist in each mode: the final opening beyond
+  // the onset, G_c > strength^2 / (2 K).
+  auto snap_back = [&law](const char* G, const char* S, double Gc, double strength)
+  {
+    const double g0 = 0.5 * strength * strength / law.penalty;
+    if (Gc > g0)
+      return std::string();
+    return fmt::format("{0} = {2:g} is below {1}^2 / (2 K) = {3:g}^2 / (2 * {4:g}) = {5:.6g}: the "
                        "penalty is too soft for the strength (snap-back); raise the penalty "
-                       "above N^2 / (2 GIc) = {:.6g} or GIc above {:.6g}",
-                       law.GIc, law.normal_strength, law.penalty, gI,
-                       0.5 * law.normal_strength * law.normal_strength / law.GIc, gI);
-  const double gII = 0.5 * law.shear_strength * law.shear_strength / law.penalty;
-  if (!(law.GIIc > gII))
-    return fmt::format("GIIc = {:g} is below T^2 / (2 K) = {:g}^2 / (2 * {:g}) = {:.6g}: the "
-                       "penalty is too soft for the strength (snap-back); raise the penalty "
-                       "above T^2 / (2 GIIc) = {:.6g} or GIIc above {:.6g}",
-                       law.GIIc, law.shear_strength, law.penalty, gII,
-                       0.5 * law.shear_strength * law.shear_strength / law.GIIc, gII);
-  return "";
+                       "above {1}^2 / (2 {0}) = {6:.6g} or {0} above {5:.6g}",
+                       G, S, Gc, strength, law.penalty, g0, 0.5 * strength * strength / Gc);
+  };
+  if (auto why = snap_back("GIc", "N", law.GIc, law.normal_strength); !why.empty())
+    return why;
+  return snap_back("GIIc", "T", law.GIIc, law.shear_strength);
 }
 
 } // namespace fdem::contact

@@ -19,13 +19,23 @@
 namespace fdem::material
 {
 
-double read_strength(const io::TableReader& t, std::string_view key)
+namespace
+{
+/// A positive number under `key` within [lo, hi], else an InputError "a
+/// <what> must lie in [lo, hi] <unit>".
+double positive_within(const io::TableReader& t, std::string_view key, double lo, double hi,
+                       std::string_view what, std::string_view unit)
 {
   const double v = t.positive(key);
-  if (v < min_strength || v > max_strength)
-    t.fail(key, fmt::format("a strength must lie in [{:g}, {:g}] MPa (1 kPa to 1 TPa)",
-                            min_strength, max_strength));
+  if (v < lo || v > hi)
+    t.fail(key, fmt::format("a {} must lie in [{:g}, {:g}] {}", what, lo, hi, unit));
   return v;
+}
+} // namespace
+
+double read_strength(const io::TableReader& t, std::string_view key)
+{
+  return positive_within(t, key, min_strength, max_strength, "strength", "MPa (1 kPa to 1 TPa)");
 }
 
 double read_strength(const io::TableReader& t, std::string_view key, double fallback)
@@ -35,11 +45,8 @@ double read_strength(const io::TableReader& t, std::string_view key, double fall
 
 double read_fracture_energy(const io::TableReader& t, std::string_view key)
 {
-  const double v = t.positive(key);
-  if (v < min_fracture_energy || v > max_fracture_energy)
-    t.fail(key, fmt::format("a fracture energy must lie in [{:g}, {:g}] N/mm", min_fracture_energy,
-                            max_fracture_energy));
-  return v;
+  return positive_within(t, key, min_fracture_energy, max_fracture_energy, "fracture energy",
+                         "N/mm");
 }
 
 double read_angle(const io::TableReader& t, std::string_view key, double fallback)

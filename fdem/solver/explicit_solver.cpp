@@ -324,9 +324,7 @@ void ExplicitSolver::check_initial_step() const
         by_contact ? contact_omega2_ : bond_omega2_, element_dt_,
         by_contact ? "the [[contact]] normal_penalty" : "the [[interfaces]] penalty"));
   }
-  const double dt = dt_user_ > 0
-                        ? std::min(dt_user_, model_.time.check_stability ? st.dt : dt_user_)
-                        : model_.time.safety_factor * st.dt;
+  const double dt = planned_dt();
   double steps = std::ceil(model_.time.end / dt);
   if (model_.time.max_steps > 0)
     steps = std::min(steps, static_cast<double>(model_.time.max_steps));
@@ -339,10 +337,15 @@ void ExplicitSolver::check_initial_step() const
         dt, part, max_expected_steps));
 }
 
+double ExplicitSolver::planned_dt() const
+{
+  return dt_user_ > 0 ? std::min(dt_user_, model_.time.check_stability ? stable_.dt : dt_user_)
+                      : model_.time.safety_factor * stable_.dt;
+}
+
 void ExplicitSolver::choose_dt()
 {
-  dt_ = dt_user_ > 0 ? std::min(dt_user_, model_.time.check_stability ? stable_.dt : dt_user_)
-                     : model_.time.safety_factor * stable_.dt;
+  dt_ = planned_dt();
 }
 
 void ExplicitSolver::velocity_at_station(std::span<double> out) const

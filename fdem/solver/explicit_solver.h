@@ -217,6 +217,9 @@ private:
   /// or not finite, or more than max_expected_steps steps to the end.
   void check_initial_step() const;
   std::vector<double> node_masses() const;
+  /// The next step: the user's (bounded by the stable step when checked) or
+  /// the safety factor times the stable step.
+  double planned_dt() const;
   void choose_dt();
 
   const model::Model& model_;

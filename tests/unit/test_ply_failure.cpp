@@ -277,76 +277,11 @@ TEST(PlyFailure, PulledStripDissipatesInTheAudit)
 // failed elements grows through the plate along the fibre direction (its
 // centroids' principal axis within 10 degrees of the fibres) for a 0 and a
 // 90 degree ply.
-TEST(PlyFailure, CrackRunsAlongTheFibres)
-{
-  for (const double angle : {0.0, 90.0})
-  {
-    auto mesh = mesh::make_rectangle(4, 4, 16, 16);
-    auto m = test::model_on(std::move(mesh), test::t300(), angle);
-    m.finite_strain = false;
-    m.sections[0] = ply_section(angle, true, 2.0);
-    auto weak = m.sections[0];
-    weak.name = "seed";
-    weak.failure.strengths.Yt *= 0.9;
-    m.sections.push_back(weak);
-    for (std::int32_t c = 0; c < m.mesh.num_cells(); ++c)
-    {
-      double xc = 0, yc = 0;
-      for (int k = 0; k < 3; ++k)
-        xc += m.mesh.x[2 * m.mesh.cells[3 * c + k]] / 3,
-            yc += m.mesh.x[2 * m.mesh.cells[3 * c + k] + 1] / 3;
-      if (std::abs(xc - 2) < 0.25 && std::abs(yc - 2) < 0.25)
-        m.section_of_cell[c] = 1;
-    }
-    // Pull across the fibres: along y for 0 degrees, along x for 90.
-    const int d = angle == 0 ? 1 : 0;
-    const char* fixed_edge = d == 1 ? "bottom" : "left";
-    const char* pulled_edge = d == 1 ? "top" : "right";
-    test::fix_group(m, fixed_edge, d);
-    m.constraints.push_back({2 * m.mesh.find_group(fixed_edge)->nodes.front() + (1 - d),
-                             model::ConstraintKind::fixed, 0.0, 0, "point"});
-    m.functions.emplace_back("ramp", std::vector<double>{0, 2e-5}, std::vector<double>{0, 1});
-    for (auto n : m.mesh.find_group(pulled_edge)->nodes)
-      m.constraints.push_back({2 * n + d, model::ConstraintKind::velocity, 1000.0, 1, "pull"});
-    m.mass_damping = 2e4;
-    solver::ExplicitSolver s(m);
-    const double t_end = 1.2e-4;
-    while (s.station_time() < t_end)
-      s.step(t_end);
-    // Principal axis of the failed elements' centroids.
-    double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0, n = 0;
-    const auto x = s.coordinates();
-    const auto conn = s.elements().connectivity();
-    for (std::int32_t e = 0; e < s.elements().size(); ++e)
-      if (s.elements().failure_state().failed[e])
-      {
-        double xc = 0, yc = 0;
-        for (int k = 0; k < 3; ++k)
-          xc += x[2 * conn[3 * e + k]] / 3, yc += x[2 * conn[3 * e + k] + 1] / 3;
-        sx += xc, sy += yc, sxx += xc * xc, syy += yc * yc, sxy += xc * yc, n += 1;
-      }
-    ASSERT_GT(n, 8) << "angle " << angle;
-    const double cxx = sxx / n - sx * sx / n / n, cyy = syy / n - sy * sy / n / n,
-                 cxy = sxy / n - sx * sy / n / n;
-    const double axis = 0.5 * std::atan2(2 * cxy, cxx - cyy) * 180 / M_PI;
-    double diff = std::fmod(std::abs(axis - angle), 180.0);
-    diff = std::min(diff, 180 - diff);
-    std::printf("ply %.0f deg: %.0f failed elements, band axis %.1f deg (off the fibres by %.1f), "
-                "extent %.2f x %.2f mm\n",
-                angle, n, axis, diff, 2 * std::sqrt(std::max(cxx, 0.0)),
-                2 * std::sqrt(std::max(cyy, 0.0)));
-    EXPECT_LT(diff, 10.0) << "angle " << angle;
-  }
-}
-
 namespace
 {
-/// The failed band of an off-axis tension test: the 4 x 6 mm ply of
-/// tests/data/ply_failure/off_axis.geo (an unstructured Delaunay mesh) with
-/// its fibres at `angle` degrees, 10% weaker in Yt within 0.35 mm of its
-/// centre, held at the bottom edge (u_y) and pulled along y at the top edge
-/// until a band fails (1.2e-4 s). The direction of the principal axis of the
-/// failed cells' centroids (degrees in (-90, 90]), their number and spread.
+/// The failed cells of a 2D solver's element set: their number, the
+/// direction of the principal axis of their centroids (degrees in (-90,
+/// 90]) and their spread.
 struct Band
 {
   double axis_deg = 0;
@@ -354,36 +289,8 @@ struct Band
   double length = 0, width = 0; ///< 2 x the standard deviations along and across the axis, mm
 };
 
-Band off_axis_band(double angle)
+Band failed_band(const solver::ExplicitSolver& s)
 {
-  auto m = test::model_on(mesh::read_gmsh(FDEM_TEST_DATA_DIR "/ply_failure/off_axis.geo"),
-                          test::t300(), angle);
-  m.finite_strain = false;
-  m.sections[0] = ply_section(angle, true, 2.0);
-  auto weak = m.sections[0];
-  weak.name = "seed";
-  weak.failure.strengths.Yt *= 0.9;
-  m.sections.push_back(weak);
-  for (std::int32_t c = 0; c < m.mesh.num_cells(); ++c)
-  {
-    double xc = 0, yc = 0;
-    for (int k = 0; k < 3; ++k)
-      xc += m.mesh.x[2 * m.mesh.cells[3 * c + k]] / 3,
-          yc += m.mesh.x[2 * m.mesh.cells[3 * c + k] + 1] / 3;
-    if (std::hypot(xc - 2, yc - 3) < 0.35)
-      m.section_of_cell[c] = 1;
-  }
-  test::fix_group(m, "bottom", 1);
-  m.constraints.push_back({2 * m.mesh.find_group("bottom")->nodes.front(),
-                           model::ConstraintKind::fixed, 0.0, 0, "point"});
-  m.functions.emplace_back("ramp", std::vector<double>{0, 2e-5}, std::vector<double>{0, 1});
-  for (auto n : m.mesh.find_group("top")->nodes)
-    m.constraints.push_back({2 * n + 1, model::ConstraintKind::velocity, 1000.0, 1, "pull"});
-  m.mass_damping = 2e4;
-  solver::ExplicitSolver s(m);
-  const double t_end = 1.2e-4;
-  while (s.station_time() < t_end)
-    s.step(t_end);
   double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0, n = 0;
   const auto x = s.coordinates();
   const auto conn = s.elements().connectivity();
@@ -412,6 +319,90 @@ double axis_difference(double a, double b)
 {
   const double d = std::fmod(std::abs(a - b), 180.0);
   return std::min(d, 180 - d);
+}
+
+/// A ply of `angle` degrees with matrix fracture energy 2 N/mm on `m`'s
+/// mesh, and a copy of its section 10% weaker in Yt ("seed") on the cells
+/// whose centroid (xc, yc) makes `inside` true: where the band starts.
+template <class Inside> void seed_weak_cells(model::Model& m, double angle, Inside inside)
+{
+  m.finite_strain = false;
+  m.sections[0] = ply_section(angle, true, 2.0);
+  auto weak = m.sections[0];
+  weak.name = "seed";
+  weak.failure.strengths.Yt *= 0.9;
+  m.sections.push_back(weak);
+  for (std::int32_t c = 0; c < m.mesh.num_cells(); ++c)
+  {
+    double xc = 0, yc = 0;
+    for (int k = 0; k < 3; ++k)
+      xc += m.mesh.x[2 * m.mesh.cells[3 * c + k]] / 3,
+          yc += m.mesh.x[2 * m.mesh.cells[3 * c + k] + 1] / 3;
+    if (inside(xc, yc))
+      m.section_of_cell[c] = 1;
+  }
+}
+} // namespace
+
+TEST(PlyFailure, CrackRunsAlongTheFibres)
+{
+  for (const double angle : {0.0, 90.0})
+  {
+    auto mesh = mesh::make_rectangle(4, 4, 16, 16);
+    auto m = test::model_on(std::move(mesh), test::t300(), angle);
+    seed_weak_cells(m, angle,
+                    [](double xc, double yc)
+                    { return std::abs(xc - 2) < 0.25 && std::abs(yc - 2) < 0.25; });
+    // Pull across the fibres: along y for 0 degrees, along x for 90.
+    const int d = angle == 0 ? 1 : 0;
+    const char* fixed_edge = d == 1 ? "bottom" : "left";
+    const char* pulled_edge = d == 1 ? "top" : "right";
+    test::fix_group(m, fixed_edge, d);
+    m.constraints.push_back({2 * m.mesh.find_group(fixed_edge)->nodes.front() + (1 - d),
+                             model::ConstraintKind::fixed, 0.0, 0, "point"});
+    m.functions.emplace_back("ramp", std::vector<double>{0, 2e-5}, std::vector<double>{0, 1});
+    for (auto n : m.mesh.find_group(pulled_edge)->nodes)
+      m.constraints.push_back({2 * n + d, model::ConstraintKind::velocity, 1000.0, 1, "pull"});
+    m.mass_damping = 2e4;
+    solver::ExplicitSolver s(m);
+    const double t_end = 1.2e-4;
+    while (s.station_time() < t_end)
+      s.step(t_end);
+    // Principal axis of the failed elements' centroids.
+    const Band b = failed_band(s);
+    ASSERT_GT(b.failed, 8) << "angle " << angle;
+    const double diff = axis_difference(b.axis_deg, angle);
+    std::printf("ply %.0f deg: %d failed elements, band axis %.1f deg (off the fibres by %.1f), "
+                "extent %.2f x %.2f mm\n",
+                angle, b.failed, b.axis_deg, diff, b.length, b.width);
+    EXPECT_LT(diff, 10.0) << "angle " << angle;
+  }
+}
+
+namespace
+{
+/// The failed band of an off-axis tension test: the 4 x 6 mm ply of
+/// tests/data/ply_failure/off_axis.geo (an unstructured Delaunay mesh) with
+/// its fibres at `angle` degrees, 10% weaker in Yt within 0.35 mm of its
+/// centre, held at the bottom edge (u_y) and pulled along y at the top edge
+/// until a band fails (1.2e-4 s).
+Band off_axis_band(double angle)
+{
+  auto m = test::model_on(mesh::read_gmsh(FDEM_TEST_DATA_DIR "/ply_failure/off_axis.geo"),
+                          test::t300(), angle);
+  seed_weak_cells(m, angle, [](double xc, double yc) { return std::hypot(xc - 2, yc - 3) < 0.35; });
+  test::fix_group(m, "bottom", 1);
+  m.constraints.push_back({2 * m.mesh.find_group("bottom")->nodes.front(),
+                           model::ConstraintKind::fixed, 0.0, 0, "point"});
+  m.functions.emplace_back("ramp", std::vector<double>{0, 2e-5}, std::vector<double>{0, 1});
+  for (auto n : m.mesh.find_group("top")->nodes)
+    m.constraints.push_back({2 * n + 1, model::ConstraintKind::velocity, 1000.0, 1, "pull"});
+  m.mass_damping = 2e4;
+  solver::ExplicitSolver s(m);
+  const double t_end = 1.2e-4;
+  while (s.station_time() < t_end)
+    s.step(t_end);
+  return failed_band(s);
 }
 
 /// Fraction of the interior edges of a 2D mesh within `tol` degrees of the
