@@ -212,4 +212,22 @@ BoundaryFaces extract_boundary_faces(std::span<const std::int32_t> cells,
   return bf;
 }
 
+Surface extract_surface(int dim, std::span<const std::int32_t> cells,
+                        std::span<const std::int32_t> offsets, std::span<const CellType> types,
+                        std::span<const double> cell_thickness, std::int32_t num_nodes)
+{
+  Surface s;
+  s.dim = dim;
+  if (dim == 3)
+  {
+    s.faces = extract_boundary_faces(cells, offsets, types, num_nodes);
+    return s;
+  }
+  s.segments = extract_boundary(cells, num_nodes);
+  s.segment_thickness.resize(s.segments.segment_cell.size());
+  for (std::size_t k = 0; k < s.segment_thickness.size(); ++k)
+    s.segment_thickness[k] = cell_thickness[s.segments.segment_cell[k]];
+  return s;
+}
+
 } // namespace fdem::mesh

@@ -82,4 +82,24 @@ BoundaryFaces extract_boundary_faces(std::span<const std::int32_t> cells,
                                      std::span<const std::int32_t> offsets,
                                      std::span<const CellType> types, std::int32_t num_nodes);
 
+/// The boundary of a mesh in either dimension: what contact and bonds are
+/// built on, so that their callers need not know the dimension. 2D: the
+/// boundary segments (extract_boundary) with the out-of-plane thickness of
+/// each segment's cell; 3D: the boundary faces (extract_boundary_faces).
+struct Surface
+{
+  int dim = 2;
+  Boundary segments;                     ///< 2D
+  std::vector<double> segment_thickness; ///< 2D: per segment, mm
+  BoundaryFaces faces;                   ///< 3D
+};
+
+/// The surface of a mesh of dimension `dim`: in 2D, cells holds 3 nodes per
+/// triangle (offsets and types are not read) and cell_thickness the
+/// thickness of every cell; in 3D, cell c has type types[c] and nodes
+/// cells[offsets[c] .. offsets[c + 1]) (cell_thickness is not read).
+Surface extract_surface(int dim, std::span<const std::int32_t> cells,
+                        std::span<const std::int32_t> offsets, std::span<const CellType> types,
+                        std::span<const double> cell_thickness, std::int32_t num_nodes);
+
 } // namespace fdem::mesh
