@@ -5,6 +5,7 @@ add_library(fdem
   driver/interface_report.cpp
   driver/run.cpp
   element/block_schedule.cpp
+  element/failure_band.cpp
   element/solid3d.cpp
   element/tri3_plane_stress.cpp
   io/atomic_file.cpp

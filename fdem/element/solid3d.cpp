@@ -1,6 +1,7 @@
 #include "element/solid3d.h"
 
 #include "core/error.h"
+#include "element/failure_band.h"
 
 #include <Eigen/Eigenvalues>
 #include <fmt/format.h>
@@ -919,16 +920,15 @@ void Solid3D::build_failure(std::span<const double> x, const std::string& source
     const auto& sf = sections_[k].failure;
     if (!sf.enabled)
       continue;
-    if (const auto why = material::hoffman_problem(sf.strengths); !why.empty())
-      throw InputError(fmt::format("{}: part '{}': {}", source, sections_[k].name, why));
+    check_failure_model(sections_[k], source);
     auto& d = fdata_[k];
     d.enabled = true;
     d.h = material::hoffman_3d(sf.strengths);
     d.Cm = sf.Cm;
     // T: engineering strain [xx, yy, zz, xy, yz, xz] to the ply axes, a
     // rotation by the ply angle about z.
-    const double a = sf.angle_deg * std::numbers::pi / 180;
-    const double cs = std::cos(a), sn = std::sin(a);
+    double cs = 1, sn = 0;
+    ply_direction(sf, cs, sn);
     const double T[6][6] = {{cs * cs, sn * sn, 0, cs * sn, 0, 0},
                             {sn * sn, cs * cs, 0, -cs * sn, 0, 0},
                             {0, 0, 1, 0, 0, 0},
@@ -1002,41 +1002,10 @@ void Solid3D::build_failure(std::span<const double> x, const std::string& source
       lc_[2 * c] = lc_[2 * c + 1] = std::cbrt(volume_[c]);
       if (!sec.failure.enabled)
         continue;
-      if (sec.failure.projected_band)
-      {
-        const double a = sec.failure.angle_deg * std::numbers::pi / 180;
-        const double nf[2] = {std::cos(a), std::sin(a)}, nm[2] = {-std::sin(a), std::cos(a)};
-        for (int k = 0; k < 2; ++k)
-        {
-          const double* nv = k == 0 ? nf : nm;
-          double lo = 1e300, hi = -1e300;
-          for (int j = 0; j < grp.npc; ++j)
-          {
-            const std::int32_t v = grp.conn[e * grp.npc + j];
-            const double pj = x[3 * static_cast<std::size_t>(v)] * nv[0] +
-                              x[3 * static_cast<std::size_t>(v) + 1] * nv[1];
-            lo = std::min(lo, pj), hi = std::max(hi, pj);
-          }
-          lc_[2 * c + k] = hi - lo;
-        }
-      }
-      material::ElasticMaterial m;
-      m.E1 = sec.failure.E1, m.E2 = sec.failure.E2, m.G12 = sec.failure.G12;
-      const auto st = material::complete_strengths(sec.failure.strengths);
-      for (const auto mode : {material::FailureMode::fibre, material::FailureMode::matrix})
-      {
-        const double Gf =
-            mode == material::FailureMode::fibre ? sec.failure.Gf_fibre : sec.failure.Gf_matrix;
-        const double lmax = material::max_band_width(m, st, mode, Gf);
-        const double lc = band_width(c, mode);
-        if (!(lc < lmax))
-          throw InputError(fmt::format(
-              "{}: part '{}': element {} is too large for the {} fracture energy {:g} N/mm: its "
-              "band width {:.4g} mm must stay below {:.4g} mm (no snap-back of the softening "
-              "law); refine the mesh or raise the fracture energy",
-              source, sec.name, c, mode == material::FailureMode::fibre ? "fibre" : "matrix", Gf,
-              lc, lmax));
-      }
+      const std::span<const std::int32_t> nodes(&grp.conn[e * grp.npc], grp.npc);
+      band_widths(sec.failure, x, 3, nodes, lc_[2 * c], &lc_[2 * c]);
+      // The local softening law must not snap back in this element.
+      check_band(sec, c, &lc_[2 * c], x, 3, nodes, source, "cbrt(V)");
     }
 }
 

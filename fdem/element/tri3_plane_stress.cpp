@@ -1,6 +1,7 @@
 #include "element/tri3_plane_stress.h"
 
 #include "core/error.h"
+#include "element/failure_band.h"
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -69,14 +70,12 @@ void Tri3PlaneStress::build_failure(std::span<const double> x, const std::string
     const auto& sf = sections_[k].failure;
     if (!sf.enabled)
       continue;
-    if (const auto why = material::hoffman_problem(sf.strengths); !why.empty())
-      throw InputError(fmt::format("{}: part '{}': {}", source, sections_[k].name, why));
+    check_failure_model(sections_[k], source);
     auto& d = fdata_[k];
     d.enabled = true;
     d.h = material::hoffman_plane_stress(sf.strengths);
     d.Qm = sf.Qm;
-    const double a = sf.angle_deg * std::numbers::pi / 180;
-    d.c = std::cos(a), d.s = std::sin(a);
+    ply_direction(sf, d.c, d.s);
     {
       // T: global stress (xx, yy, xy) to ply axes (11, 22, 12).
       const double cc = d.c * d.c, ss = d.s * d.s, cs = d.c * d.s;
@@ -112,47 +111,10 @@ void Tri3PlaneStress::build_failure(std::span<const double> x, const std::string
     lc_[2 * e] = lc_[2 * e + 1] = sqrt_area;
     if (!sec.failure.enabled)
       continue;
-    if (sec.failure.projected_band)
-    {
-      // The element's extent along the crack normal of each mode: the
-      // fibre direction for fibre failure, across it for matrix cracks.
-      const auto& d = fdata_[section_[e]];
-      const double nf[2] = {d.c, d.s}, nm[2] = {-d.s, d.c};
-      for (int k = 0; k < 2; ++k)
-      {
-        const double* n = k == 0 ? nf : nm;
-        double lo = 1e300, hi = -1e300;
-        for (int j = 0; j < 3; ++j)
-        {
-          const std::int32_t v = conn_[3 * e + j];
-          const double p = x[2 * v] * n[0] + x[2 * v + 1] * n[1];
-          lo = std::min(lo, p), hi = std::max(hi, p);
-        }
-        lc_[2 * e + k] = hi - lo;
-      }
-    }
+    const std::span<const std::int32_t> nodes(&conn_[3 * e], 3);
+    band_widths(sec.failure, x, 2, nodes, sqrt_area, &lc_[2 * e]);
     // The local softening law must not snap back in this element.
-    material::ElasticMaterial m;
-    m.E1 = sec.failure.E1, m.E2 = sec.failure.E2, m.G12 = sec.failure.G12;
-    const auto st = material::complete_strengths(sec.failure.strengths);
-    for (const auto mode : {material::FailureMode::fibre, material::FailureMode::matrix})
-    {
-      const double Gf =
-          mode == material::FailureMode::fibre ? sec.failure.Gf_fibre : sec.failure.Gf_matrix;
-      const double lmax = material::max_band_width(m, st, mode, Gf);
-      const double lc = band_width(static_cast<std::int32_t>(e), mode);
-      if (!(lc < lmax))
-        throw InputError(fmt::format(
-            "{}: part '{}': element {} (centroid ({:.6g}, {:.6g})) has the band width {} = "
-            "{:.4g} mm, above the largest {:.4g} mm for which the {} softening (fracture energy "
-            "{:g} N/mm) does not snap back; refine the mesh there or raise the fracture energy",
-            source, sec.name, e,
-            (x[2 * conn_[3 * e]] + x[2 * conn_[3 * e + 1]] + x[2 * conn_[3 * e + 2]]) / 3,
-            (x[2 * conn_[3 * e] + 1] + x[2 * conn_[3 * e + 1] + 1] + x[2 * conn_[3 * e + 2] + 1]) /
-                3,
-            sec.failure.projected_band ? "(width across the crack)" : "sqrt(A)", lc, lmax,
-            mode == material::FailureMode::fibre ? "fibre" : "matrix", Gf));
-    }
+    check_band(sec, static_cast<std::int32_t>(e), &lc_[2 * e], x, 2, nodes, source, "sqrt(A)");
   }
   state_.eps_p.assign(3 * ne, 0.0);
   state_.kappa.assign(ne, 0.0);

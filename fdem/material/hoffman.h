@@ -184,8 +184,10 @@ struct PlasticState3D
   double kappa = 0;
 };
 
-/// Backward-Euler closest-point return in 3D, material axes: the
-/// counterpart of hoffman_return for the solid elements, with the same
+/// Backward-Euler closest-point return in 3D, material axes: the same
+/// algorithm as hoffman_return (one implementation in hoffman.cpp, generic
+/// in the number of stress components, of which the plane-stress return is
+/// the instance without restart and rounding floor), with the same
 /// softening, work-conjugate kappa, tolerances, safeguards (backtracking
 /// line search, lambda >= 0, kappa_n <= kappa <= kappa_u (1 - 1e-9), the
 /// scalar fallback, failure on exhaustion or on no convergence in the last
