@@ -29,6 +29,7 @@ add_library(fdem
   contact/bonded_interface.cpp
   contact/bonded_interface_3d.cpp
   solver/explicit_solver.cpp
+  solver/topology.cpp
 )
 add_library(fdem::fdem ALIAS fdem)
 target_include_directories(fdem PUBLIC

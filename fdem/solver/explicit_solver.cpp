@@ -51,28 +51,7 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   for (std::int32_t c = 0; c < model.mesh.num_cells(); ++c)
     for (const std::int32_t n : model.mesh.cell(c))
       node_body_[n] = body_[c];
-  if (dim_ == 3)
-  {
-    // 3D cracks: node separation, or the 2D splitting scheme extruded
-    // through plies of one wedge layer; one method per model.
-    bool sep = false, spl = false;
-    for (const auto& sec : model.sections)
-      if (sec.failure.enabled)
-      {
-        sep = sep || sec.failure.crack == mesh::CrackMethod::separate;
-        spl = spl || sec.failure.crack == mesh::CrackMethod::split;
-      }
-    if (sep && spl)
-      throw InputError(fmt::format("{}: parts use both crack = \"split\" and \"separate\"; a 3D "
-                                   "model forms its cracks one way",
-                                   model.file));
-    if (spl)
-      if (const auto why = mesh::split_wedges_problem(x_, cells_, cell_offsets_, cell_types_);
-          !why.empty())
-        throw InputError(fmt::format("{}: crack = \"split\" needs plies of one wedge layer each, "
-                                     "extruded along +z ({}: {}); use \"separate\"",
-                                     model.file, model.mesh.source, why));
-  }
+  topology_.init(model, mesh_ref());
   const std::size_t nd = x_.size();
   u_.assign(nd, 0.0);
   v_ = model.initial_velocity;
@@ -85,16 +64,9 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   std::iota(node_of_model_.begin(), node_of_model_.end(), 0);
   constraints_ = model.constraints;
   react_prev_.assign(constraints_.size(), 0.0);
-  crack_edges_.assign(section_.size(), 0);
-  crack_group_.assign(section_.size(), -1);
-  for (const auto& sec : model.sections)
-    forms_cracks_ =
-        forms_cracks_ || (sec.failure.enabled && sec.failure.crack != mesh::CrackMethod::none);
   slots_.assign(5 * static_cast<std::size_t>(threads_), 0.0);
   dt_user_ = model.time.dt;
   rebuild_mesh_data();
-  cells_at_renumber_ = static_cast<std::int32_t>(section_.size());
-  count_fragments();
   // Bonds are found once, on the undeformed mesh; topology changes keep them.
   if (!model.interfaces.empty())
   {
@@ -511,7 +483,7 @@ void ExplicitSolver::step(double t_stop)
   dt_prev_ = dt;
   t_ = tn + dt;
   ++step_;
-  if (forms_cracks_)
+  if (topology_.forms_cracks())
     form_cracks();
 }
 
@@ -540,12 +512,7 @@ void ExplicitSolver::split_cell_at_centroid(std::int32_t c)
     f_.push_back(0.0);
   }
   const std::int32_t s = section_[c];
-  const unsigned flags = crack_edges_[c];
-  crack_edges_[c] = static_cast<std::uint8_t>(flags & 1u);
-  crack_edges_.insert(crack_edges_.end(), {static_cast<std::uint8_t>((flags >> 1) & 1u),
-                                           static_cast<std::uint8_t>((flags >> 2) & 1u)});
-  crack_group_.insert(crack_group_.end(), {crack_group_[c], crack_group_[c]});
-  fragment_.insert(fragment_.end(), {fragment_[c], fragment_[c]});
+  topology_.split_at_centroid(c);
   cells_[3 * c + 2] = nn; // (n0, n1, new)
   cells_.insert(cells_.end(), {n1, n2, nn, n2, n0, nn});
   section_.insert(section_.end(), {s, s});
@@ -577,310 +544,12 @@ double ExplicitSolver::nodal_kinetic_energy() const
   return k;
 }
 
-void ExplicitSolver::count_batch(const mesh::TopologyChange& change)
-{
-  crack_stats_.batches += 1;
-  crack_stats_.cracks += static_cast<long>(change.cracked.size());
-  crack_stats_.splits += change.splits;
-  crack_stats_.along_edges += change.along_edges;
-  crack_stats_.refused += change.refused;
-  crack_stats_.separated_nodes += change.separated_nodes;
-  crack_stats_.detached += change.detached;
-}
-
-void ExplicitSolver::count_fragments()
-{
-  const auto nn = static_cast<std::int32_t>(x_.size() / dim_);
-  fragments_ = dim_ == 2 ? mesh::connected_components(cells_, nn, fragment_)
-                         : mesh::connected_components(cells_, cell_offsets_, nn, fragment_);
-}
-
-void ExplicitSolver::form_cracks_3d()
-{
-  if (!solids_.has_failure())
-    return;
-  {
-    const auto& f = solids_.failure_state().failed;
-    if (std::find(f.begin(), f.end(), std::uint8_t{1}) == f.end())
-      return;
-  }
-  // Per-cell scratch kept between steps: once a crack has a failed tip
-  // this runs every step.
-  const auto nc = static_cast<std::size_t>(section_.size());
-  auto& soft = cell_scratch_[0];
-  auto& failed = cell_scratch_[1];
-  auto& mode = cell_scratch_[2];
-  for (auto* v : {&soft, &failed, &mode})
-    v->resize(nc);
-  solids_.cell_failure(soft, failed, mode);
-  const auto& st = solids_.failure_state();
-  std::vector<mesh::CrackRequest> requests;
-  for (const auto& grp : solids_.groups())
-    for (std::size_t e = 0; e < grp.cell.size(); ++e)
-    {
-      const std::int32_t c = grp.cell[e];
-      if (failed[c] != 1 || crack_group_[c] >= 0)
-        continue;
-      const auto& f = model_.sections[section_[c]].failure;
-      if (!f.enabled || f.crack == mesh::CrackMethod::none)
-        continue;
-      // As in 2D: matrix cracks along the fibres; fibre cracks normal to the
-      // largest in-plane principal plastic strain (material axes, averaged
-      // over the cell's points).
-      double th = f.angle_deg * std::numbers::pi / 180;
-      if (mode[c] == static_cast<double>(material::FailureMode::fibre))
-      {
-        double ep[3] = {0, 0, 0};
-        for (int q = 0; q < grp.ngp; ++q)
-        {
-          const double* p =
-              &st.eps_p[6 * (static_cast<std::size_t>(grp.gp_offset) + e * grp.ngp + q)];
-          ep[0] += p[0], ep[1] += p[1], ep[2] += p[3];
-        }
-        th += 0.5 * std::atan2(ep[2], ep[0] - ep[1]) + 0.5 * std::numbers::pi;
-      }
-      requests.push_back({c, std::cos(th), std::sin(th)});
-    }
-  if (requests.empty())
-    return;
-  {
-    // Nothing new since the last attempt (the same failed cells, all
-    // deferred, the same mesh): a crack can only reach them after a change.
-    std::vector<std::int32_t> cells;
-    for (const auto& r : requests)
-      cells.push_back(r.cell);
-    std::sort(cells.begin(), cells.end());
-    if (deferred_version_ == mesh_version_ && cells == deferred_cells_)
-      return;
-  }
-  apply_cracks_3d(requests, crack_method_3d());
-}
-
-mesh::CrackMethod ExplicitSolver::crack_method_3d() const
-{
-  for (const auto& sec : model_.sections)
-    if (sec.failure.enabled && sec.failure.crack != mesh::CrackMethod::none)
-      return sec.failure.crack;
-  return mesh::CrackMethod::none;
-}
-
-void ExplicitSolver::apply_cracks_3d(const std::vector<mesh::CrackRequest>& requests,
-                                     mesh::CrackMethod method)
-{
-  const double ke_before = nodal_kinetic_energy();
-  const auto old_state = solids_.failure_state();
-  const auto old_first = solids_.first_points();
-  auto change =
-      method == mesh::CrackMethod::split
-          ? mesh::split_wedges_3d(x_, cells_, cell_offsets_, cell_types_, crack_edges_, requests)
-          : mesh::separate_faces_3d(x_, cells_, cell_offsets_, cell_types_, crack_edges_, requests);
-  const auto nc = static_cast<std::int32_t>(change.cell_parent.size());
-  const bool split = method == mesh::CrackMethod::split;
-  // Splitting defers a cell that touches neither a crack tip nor the free
-  // boundary (as in 2D): it is asked again once the mesh has changed. With
-  // all deferred nothing changed: wait.
-  if (change.cracked.empty() && change.refused == 0)
-  {
-    deferred_cells_ = change.deferred;
-    std::sort(deferred_cells_.begin(), deferred_cells_.end());
-    deferred_version_ = mesh_version_;
-    return;
-  }
-  // Every other request gets a crack group, formed or refused (it is not
-  // asked again; a refused cell stays failed, without stress); deferred
-  // cells (splitting: not yet at a tip or the boundary; node separation:
-  // beside a crack, which carries their opening) get none and are asked
-  // again after the next change; the new cells of a split take their
-  // parent's group.
-  crack_group_.resize(static_cast<std::size_t>(nc), -1);
-  std::vector<std::uint8_t> wait(static_cast<std::size_t>(change.num_old_cells), 0);
-  for (const auto c : change.deferred)
-    wait[c] = 1;
-  for (const auto& r : requests)
-    if (crack_group_[r.cell] < 0 && !wait[r.cell])
-      crack_group_[r.cell] = next_crack_group_++;
-  for (std::int32_t c = change.num_old_cells; c < nc; ++c)
-    crack_group_[c] = crack_group_[change.cell_parent[c]];
-  count_batch(change);
-  apply_topology_change(change);
-  if (change.num_old_cells == nc)
-    solids_.inherit_failure_state(old_state);
-  else
-    solids_.inherit_failure_state(old_state, old_first, change.cell_parent);
-  // A failed cell with an open crack face (both sides separated) is
-  // cracked: elastic again about its plastic strain (the crack carries the
-  // opening); so is a failed cell of the wake that touches an open crack
-  // face. At a tip the crack face is still shared and the cell stays failed.
-  // A crack face is open along its whole extent when it is no longer
-  // shared and every node of it is separated (it has copies) or on the
-  // free lateral boundary (as in 2D: a crack face ending at a tip, whose
-  // tip nodes are still shared, is not open yet).
-  const auto nn = static_cast<std::size_t>(x_.size() / 3);
-  node_separated_.resize(nn, 0);
-  for (std::size_t k = 0; k < change.new_nodes.size(); ++k)
-    if (change.new_nodes[k].copy())
-      node_separated_[change.new_nodes[k].a] = node_separated_[change.num_old_nodes + k] = 1;
-  auto open = mesh::open_crack_faces(cells_, cell_offsets_, cell_types_, crack_edges_);
-  // fn(f, node) for every node of every open crack face f of cell c.
-  auto for_open_face_nodes = [&](std::int32_t c, auto&& fn)
-  {
-    if (!open[c])
-      return;
-    const auto& ft = mesh::faces_of(cell_types_[c]);
-    for (int f = 0; f < ft.count; ++f)
-      if (open[c] >> f & 1u)
-        for (int j = 0; j < 4; ++j)
-          if (ft.nodes[f][j] >= 0)
-            fn(f, cells_[cell_offsets_[c] + ft.nodes[f][j]]);
-  };
-  if (split)
-  {
-    std::vector<std::uint8_t> free_side(nn, 0);
-    const auto bf = mesh::extract_boundary_faces(cells_, cell_offsets_, cell_types_,
-                                                 static_cast<std::int32_t>(nn));
-    for (std::int32_t f = 0; f < bf.num_faces(); ++f)
-    {
-      const std::int32_t c = bf.face_cell[f];
-      const std::int32_t* q = &bf.faces[4 * static_cast<std::size_t>(f)];
-      if (q[3] < 0)
-        continue; // a triangle: a ply's top or bottom
-      bool flagged = false;
-      const auto& ft = mesh::faces_of(cell_types_[c]);
-      for (int g = 0; g < ft.count && !flagged; ++g)
-        if (crack_edges_[c] >> g & 1u)
-        {
-          bool same = true;
-          for (int j = 0; j < 4 && same; ++j)
-            same = cells_[cell_offsets_[c] + ft.nodes[g][j]] == q[j];
-          flagged = same;
-        }
-      if (!flagged)
-        for (int j = 0; j < 4; ++j)
-          free_side[q[j]] = 1;
-    }
-    for (std::int32_t c = 0; c < nc; ++c)
-      for_open_face_nodes(c,
-                          [&](int f, std::int32_t m)
-                          {
-                            if (!node_separated_[m] && !free_side[m])
-                              open[c] = static_cast<std::uint8_t>(open[c] & ~(1u << f));
-                          });
-  }
-  std::vector<std::uint8_t> open_node(nn, 0);
-  for (std::int32_t c = 0; c < nc; ++c)
-    for_open_face_nodes(c, [&](int, std::int32_t m) { open_node[m] = 1; });
-  std::vector<double> soft(static_cast<std::size_t>(nc)), failed(soft.size()), mode(soft.size());
-  solids_.cell_failure(soft, failed, mode);
-  // As in 2D: a crack group is open when one of its cells has an open crack
-  // face; then all its cells (the pieces of a split cell) are cracked. A
-  // failed cell without a crack of its own that touches an open crack face
-  // is relieved by it (the wake). At a tip the face is still shared, and
-  // the cell stays failed, as in the smeared band.
-  std::vector<std::uint8_t> open_group(static_cast<std::size_t>(next_crack_group_), 0);
-  for (std::int32_t c = 0; c < nc; ++c)
-    if (open[c] && crack_group_[c] >= 0)
-      open_group[crack_group_[c]] = 1;
-  for (std::int32_t c = 0; c < nc; ++c)
-  {
-    if (failed[c] != 1)
-      continue;
-    bool relieved = crack_group_[c] >= 0 && open_group[crack_group_[c]];
-    // Splitting: only a cell without a crack of its own is relieved by
-    // touching an open face (its tip pieces stay failed, as in 2D). Node
-    // separation cuts along faces only, so every failed cell touching an
-    // open face is relieved: left failed at a tip, a cell under load (the
-    // crushed zone of the plate case) collapses without stress.
-    for (std::int32_t i = cell_offsets_[c]; i < cell_offsets_[c + 1] && !relieved; ++i)
-      relieved = (!split || crack_group_[c] < 0) && open_node[cells_[i]] != 0;
-    if (!relieved)
-      continue;
-    if (crack_group_[c] < 0)
-    {
-      crack_group_[c] = next_crack_group_++;
-      ++crack_stats_.wake;
-    }
-    solids_.set_cracked(c);
-    ++crack_stats_.opened;
-  }
-  const double ke_after = nodal_kinetic_energy();
-  energy_.topology += ke_before - ke_after;
-  energy_.dissipated += ke_before - ke_after;
-  std::int32_t bad = -1;
-  const double J = solids_.min_jacobian(u_, &bad);
-  if (!(J > 0) && topology_failure_.empty())
-  {
-    double xc[3] = {0, 0, 0};
-    const std::int32_t k = cell_offsets_[bad + 1] - cell_offsets_[bad];
-    for (std::int32_t i = cell_offsets_[bad]; i < cell_offsets_[bad + 1]; ++i)
-      for (int d = 0; d < 3; ++d)
-        xc[d] += x_[3 * static_cast<std::size_t>(cells_[i]) + d] / k;
-    topology_failure_ = fmt::format("element {} (centroid ({:.6g}, {:.6g}, {:.6g})) is inverted "
-                                    "(det F = {:.3g}) after cracks were formed at t = {:.6g} s",
-                                    bad, xc[0], xc[1], xc[2], J, t_);
-  }
-}
-
 void ExplicitSolver::form_cracks()
 {
-  if (dim_ == 3)
-  {
-    form_cracks_3d();
-    return;
-  }
-  const auto& st = elements_.failure_state();
-  if (st.failed.empty())
-    return;
-  std::vector<mesh::CrackRequest> split, separate;
-  const auto nc = static_cast<std::int32_t>(section_.size());
-  for (std::int32_t c = 0; c < nc; ++c)
-  {
-    if (st.failed[c] != 1)
-      continue;
-    const auto& f = model_.sections[section_[c]].failure;
-    if (!f.enabled || f.crack == mesh::CrackMethod::none)
-      continue;
-    if (model_.finite_strain)
-    {
-      // A failed element whose crack has not come (it waits for one to
-      // reach it, or sits at a tip) but that is deformed beyond use
-      // (stretch below 1/2 or above 2) is cut free before it can invert.
-      double lmin = 1, lmax = 1;
-      elements_.principal_stretches(c, u_, lmin, lmax);
-      if (lmin < detach_stretch_min || lmax > detach_stretch_max)
-      {
-        split.push_back({c, 1.0, 0.0, true});
-        continue;
-      }
-    }
-    if (crack_group_[c] >= 0)
-      continue;
-    // Matrix cracks run along the fibres. A fibre crack runs normal to the
-    // largest principal stress; the stress of a failed element is zero, so
-    // the principal direction of its plastic strain (the smeared opening,
-    // which grew along that stress) stands in for it.
-    double th = f.angle_deg * std::numbers::pi / 180;
-    if (st.mode[c] == static_cast<std::uint8_t>(material::FailureMode::fibre))
-    {
-      const double* ep = &st.eps_p[3 * static_cast<std::size_t>(c)];
-      th += 0.5 * std::atan2(ep[2], ep[0] - ep[1]) + 0.5 * std::numbers::pi;
-    }
-    (f.crack == mesh::CrackMethod::split ? split : separate)
-        .push_back({c, std::cos(th), std::sin(th)});
-  }
-  if (split.empty() && separate.empty())
-    return;
-  // Nothing new since the last attempt (same failed cells, all deferred,
-  // same mesh): a crack can only reach them after the mesh has changed.
-  {
-    std::vector<std::int32_t> cells;
-    for (const auto* list : {&split, &separate})
-      for (const auto& r : *list)
-        cells.push_back(r.cell);
-    std::sort(cells.begin(), cells.end());
-    if (deferred_version_ == mesh_version_ && cells == deferred_cells_)
-      return;
-  }
-  apply_cracks(split, separate);
+  const auto plan = dim_ == 3 ? topology_.plan(solids_, section_, mesh_version_)
+                              : topology_.plan(elements_, section_, u_, mesh_version_);
+  if (!plan.empty())
+    form_cracks(plan);
 }
 
 void ExplicitSolver::form_cracks(std::span<const mesh::CrackRequest> requests,
@@ -888,152 +557,88 @@ void ExplicitSolver::form_cracks(std::span<const mesh::CrackRequest> requests,
 {
   if (method == mesh::CrackMethod::none || requests.empty())
     return;
-  const std::vector<mesh::CrackRequest> list(requests.begin(), requests.end());
-  if (dim_ == 3)
-  {
-    apply_cracks_3d(list, method);
-    return;
-  }
-  if (method == mesh::CrackMethod::split)
-    apply_cracks(list, {});
-  else
-    apply_cracks({}, list);
+  CrackPlan plan;
+  (method == mesh::CrackMethod::split ? plan.split : plan.separate)
+      .assign(requests.begin(), requests.end());
+  form_cracks(plan);
 }
 
-void ExplicitSolver::apply_cracks(const std::vector<mesh::CrackRequest>& split,
-                                  const std::vector<mesh::CrackRequest>& separate)
+void ExplicitSolver::form_cracks(const CrackPlan& plan)
 {
-  const auto nc = static_cast<std::int32_t>(section_.size());
   const double ke_before = nodal_kinetic_energy();
-  const auto old_state = elements_.failure_state();
-  const auto old_nodes = static_cast<std::int32_t>(x_.size() / 2);
-  mesh::TopologyChange change;
-  std::vector<std::int32_t> requested(static_cast<std::size_t>(nc), 0);
-  for (const auto* list : {&split, &separate})
+  // The failure state of the old cells, for the new ones to inherit.
+  element::FailureState old_2d;
+  element::Solid3D::FailureState old_3d;
+  std::vector<std::int64_t> old_first;
+  if (dim_ == 3)
   {
-    if (list->empty())
-      continue;
-    mesh::CrackOptions opt;
-    opt.method = list == &split ? mesh::CrackMethod::split : mesh::CrackMethod::separate;
-    auto ch = mesh::form_cracks(x_, cells_, crack_edges_, *list, opt);
-    for (const auto& r : *list)
-      requested[r.cell] = r.detach ? 2 : 1;
-    for (const auto c : ch.deferred)
-      requested[c] = 0;
-    if (change.cell_parent.empty())
-      change = std::move(ch);
+    old_3d = solids_.failure_state();
+    old_first = solids_.first_points();
+  }
+  else
+    old_2d = elements_.failure_state();
+  const auto change = topology_.change(mesh_ref(), plan, mesh_version_);
+  if (!change)
+    return; // every request deferred: the mesh is unchanged
+  apply_topology_change(*change);
+  std::vector<std::uint8_t> failed;
+  if (dim_ == 3)
+  {
+    if (change->num_old_cells == static_cast<std::int32_t>(change->cell_parent.size()))
+      solids_.inherit_failure_state(old_3d);
     else
-    {
-      // Compose the second batch with the first: its old cells are the
-      // first's new ones, its new nodes come after the first's.
-      for (auto& p : ch.cell_parent)
-        p = change.cell_parent[p];
-      change.cell_parent = std::move(ch.cell_parent);
-      change.new_nodes.insert(change.new_nodes.end(), ch.new_nodes.begin(), ch.new_nodes.end());
-      change.cracked.insert(change.cracked.end(), ch.cracked.begin(), ch.cracked.end());
-      change.deferred.insert(change.deferred.end(), ch.deferred.begin(), ch.deferred.end());
-      change.splits += ch.splits, change.along_edges += ch.along_edges;
-      change.refused += ch.refused, change.separated_nodes += ch.separated_nodes;
-      change.detached += ch.detached;
-    }
+      solids_.inherit_failure_state(old_3d, old_first, change->cell_parent);
+    std::vector<double> soft(section_.size()), fail(soft.size()), mode(soft.size());
+    solids_.cell_failure(soft, fail, mode);
+    failed.assign(fail.begin(), fail.end());
   }
-  change.num_old_nodes = old_nodes;
-  change.num_old_cells = nc;
-  if (change.cracked.empty() && change.refused == 0 && change.detached == 0)
+  else
   {
-    // All deferred: the mesh is unchanged; wait for it to change.
-    deferred_cells_ = change.deferred;
-    std::sort(deferred_cells_.begin(), deferred_cells_.end());
-    deferred_version_ = mesh_version_;
-    return;
+    elements_.inherit_failure_state(old_2d, change->cell_parent);
+    if (elements_.has_failure())
+      failed = elements_.failure_state().failed;
   }
-  // Every cracked cell gets a crack group, and so does a refused one (so
-  // that it is not asked again every step; it stays failed, without
-  // stress). Deferred cells are asked again when the mesh has changed.
-  std::vector<std::int32_t> group_of_old(crack_group_.begin(), crack_group_.end());
-  for (std::int32_t c = 0; c < nc; ++c)
-    if (requested[c] && group_of_old[c] < 0)
-      group_of_old[c] = next_crack_group_++;
-  count_batch(change);
-
-  const std::size_t ncell = change.cell_parent.size();
-  crack_group_.resize(ncell);
-  for (std::size_t c = 0; c < ncell; ++c)
-    crack_group_[c] = group_of_old[change.cell_parent[c]];
-  apply_topology_change(change);
-  elements_.inherit_failure_state(old_state, change.cell_parent);
-
-  // When the crack segment of a failed element is open along its whole
-  // length (a boundary edge whose two end nodes are separated: the crack
-  // goes on beyond it at both ends, or reaches the free boundary), the
-  // crack carries the opening there: all pieces of the element become
-  // elastic again, stress-free at this instant (set_cracked). At a crack
-  // tip the element stays failed, as in the smeared crack band. An end node
-  // is separated when its cells no longer close around it: at a tip they
-  // still span 2 pi (reference configuration).
-  const auto nn = static_cast<std::int32_t>(x_.size() / 2);
-  const auto boundary_bits = mesh::boundary_edge_bits(cells_, nn);
-  const auto angle = mesh::node_angle_sums(x_, cells_);
-  auto separated = [&](std::int32_t n) { return angle[n] < 2 * std::numbers::pi * (1 - 1e-9); };
-  std::vector<std::uint8_t> open_group(static_cast<std::size_t>(next_crack_group_), 0);
-  for (std::size_t c = 0; c < ncell; ++c)
-    if (crack_group_[c] >= 0)
-      for (int k = 0; k < 3; ++k)
-        if ((crack_edges_[c] & boundary_bits[c]) >> k & 1u && separated(cells_[3 * c + k]) &&
-            separated(cells_[3 * c + (k + 1) % 3]))
-          open_group[crack_group_[c]] = 1;
-  // The wake: a failed element with no crack of its own that touches an
-  // open crack face (a separated node on a crack) is relieved by that
-  // crack; it becomes elastic again the same way (else it would stay a
-  // stress-free element hanging on a fragment, free to invert). So does a
-  // detached cell, free now.
-  std::vector<std::uint8_t> open_face_node(static_cast<std::size_t>(nn), 0);
-  for (std::size_t c = 0; c < ncell; ++c)
-    for (int k = 0; k < 3; ++k)
-      if (crack_edges_[c] >> k & 1u)
-        for (const std::int32_t n : {cells_[3 * c + k], cells_[3 * c + (k + 1) % 3]})
-          open_face_node[n] = separated(n) ? 1 : 0;
-  const auto& fs = elements_.failure_state();
-  for (std::size_t c = 0; c < ncell && elements_.has_failure(); ++c)
-  {
-    if (fs.failed[c] != 1)
-      continue;
-    bool open = requested[change.cell_parent[c]] == 2 ||
-                (crack_group_[c] >= 0 && open_group[crack_group_[c]]);
-    if (crack_group_[c] < 0)
-      for (int k = 0; k < 3 && !open; ++k)
-        open = open_face_node[cells_[3 * c + k]] != 0;
-    if (!open)
-      continue;
-    if (crack_group_[c] < 0)
-    {
-      crack_group_[c] = next_crack_group_++;
-      ++crack_stats_.wake;
-    }
-    elements_.set_cracked(static_cast<std::int32_t>(c), u_);
-    ++crack_stats_.opened;
-  }
+  // A failed cell whose crack is open becomes elastic again, stress-free
+  // at this instant: the crack carries the opening.
+  for (const std::int32_t c : topology_.opened(mesh_ref(), *change, failed))
+    if (dim_ == 3)
+      solids_.set_cracked(c);
+    else
+      elements_.set_cracked(c, u_);
   const double ke_after = nodal_kinetic_energy();
   energy_.topology += ke_before - ke_after;
   energy_.dissipated += ke_before - ke_after;
-
   // Appended nodes and cells spoil the locality of the element loop:
   // renumber once they make up 2% of the mesh (a pure permutation).
-  if (static_cast<double>(cells_.size() / 3 - cells_at_renumber_) >
-      0.02 * static_cast<double>(cells_.size() / 3))
+  if (dim_ == 2 && topology_.wants_renumber(static_cast<std::int32_t>(section_.size())))
     renumber_for_locality();
-  // No element may come out inverted.
+  check_inversion();
+}
+
+void ExplicitSolver::check_inversion()
+{
   std::int32_t bad = -1;
-  const double J = elements_.min_jacobian(u_, &bad);
-  if (!(J > 0) && topology_failure_.empty())
-  {
-    const std::int32_t* n = &cells_[3 * static_cast<std::size_t>(bad)];
-    topology_failure_ = fmt::format(
-        "element {} (centroid ({:.6g}, {:.6g})) is inverted (det F = {:.3g}) after cracks were "
-        "formed at t = {:.6g} s",
-        bad, (x_[2 * n[0]] + x_[2 * n[1]] + x_[2 * n[2]]) / 3,
-        (x_[2 * n[0] + 1] + x_[2 * n[1] + 1] + x_[2 * n[2] + 1]) / 3, J, t_);
-  }
+  const double J = active_->min_jacobian(u_, &bad);
+  if (J > 0 || !topology_failure_.empty())
+    return;
+  double xc[3] = {0, 0, 0};
+  const std::int32_t b0 = dim_ == 3 ? cell_offsets_[bad] : 3 * bad;
+  const std::int32_t k = dim_ == 3 ? cell_offsets_[bad + 1] - b0 : 3;
+  // (the sums of the messages as they were: in 3D the mean of x / k, in 2D
+  // the sum over 3)
+  for (std::int32_t i = b0; i < b0 + k; ++i)
+    for (int d = 0; d < dim_; ++d)
+      xc[d] += dim_ == 3 ? x_[3 * static_cast<std::size_t>(cells_[i]) + d] / k
+                         : x_[2 * static_cast<std::size_t>(cells_[i]) + d];
+  if (dim_ == 2)
+    xc[0] /= 3, xc[1] /= 3;
+  topology_failure_ =
+      dim_ == 3 ? fmt::format("element {} (centroid ({:.6g}, {:.6g}, {:.6g})) is inverted (det F = "
+                              "{:.3g}) after cracks were formed at t = {:.6g} s",
+                              bad, xc[0], xc[1], xc[2], J, t_)
+                : fmt::format("element {} (centroid ({:.6g}, {:.6g})) is inverted (det F = {:.3g}) "
+                              "after cracks were formed at t = {:.6g} s",
+                              bad, xc[0], xc[1], J, t_);
 }
 
 void ExplicitSolver::apply_topology_change(const mesh::TopologyChange& change)
@@ -1045,8 +650,6 @@ void ExplicitSolver::apply_topology_change(const mesh::TopologyChange& change)
     v->reserve(dim_ * (static_cast<std::size_t>(old_nodes) + change.new_nodes.size()));
   x_.shrink_to_fit();
   cells_.shrink_to_fit();
-  crack_edges_.shrink_to_fit();
-  crack_group_.shrink_to_fit();
   node_body_.reserve(static_cast<std::size_t>(old_nodes) + change.new_nodes.size());
   // Constraints by dof, to give them to the new nodes.
   std::unordered_map<std::int32_t, std::int32_t> constraint_of;
@@ -1115,7 +718,7 @@ void ExplicitSolver::apply_topology_change(const mesh::TopologyChange& change)
     if (constraints_[i].dof >= dim_ * old_nodes &&
         constraints_[i].kind == model::ConstraintKind::fixed)
       v_[constraints_[i].dof] = 0;
-  count_fragments();
+  topology_.count_fragments(mesh_ref());
   choose_dt();
 }
 
@@ -1150,7 +753,8 @@ void ExplicitSolver::renumber_for_locality()
       w[i] = v[order[i]];
     v.swap(w);
   };
-  per_cell(section_), per_cell(body_), per_cell(crack_edges_), per_cell(crack_group_);
+  per_cell(section_), per_cell(body_);
+  topology_.renumbered(order);
   {
     std::vector<std::int32_t> cells(cells_.size());
     for (std::size_t i = 0; i < nc; ++i)
@@ -1175,9 +779,7 @@ void ExplicitSolver::renumber_for_locality()
     contact_.set_excluded_nodes(bonds_.bonded_nodes());
     update_stable_step();
   }
-  count_fragments();
-  deferred_version_ = -1;
-  cells_at_renumber_ = static_cast<std::int32_t>(nc);
+  topology_.count_fragments(mesh_ref());
   choose_dt();
 }
 
@@ -1203,7 +805,8 @@ std::size_t ExplicitSolver::memory_bytes() const
   return bonds_.memory_bytes() + bonds3_.memory_bytes() + contact_.memory_bytes() +
          contact3_.memory_bytes() + b(body_) + b(node_body_) + b(x_) + b(cells_) + b(section_) +
          b(u_) + b(v_) + b(a_) + b(f_) + b(mass_) + b(minv_) + b(load_prev_) + b(react_prev_) +
-         b(slots_) + b(cell_offsets_) + b(cell_types_) + active_->memory_bytes();
+         b(slots_) + b(cell_offsets_) + b(cell_types_) + active_->memory_bytes() +
+         topology_.memory_bytes();
 }
 
 } // namespace fdem::solver

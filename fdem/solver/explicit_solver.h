@@ -8,6 +8,7 @@
 #include "element/solid3d.h"
 #include "element/tri3_plane_stress.h"
 #include "model/model.h"
+#include "solver/topology.h"
 
 #include <array>
 #include <cstdint>
@@ -133,26 +134,15 @@ public:
   /// dissipated, so the energy audit stays closed.
   void split_cell_at_centroid(std::int32_t c);
 
-  /// Cracks formed from failed elements (mesh/crack_former.h) so far.
-  struct CrackStats
-  {
-    long batches = 0;         ///< steps in which cracks were formed
-    long cracks = 0;          ///< failed elements whose crack was formed
-    long splits = 0;          ///< of them, through the element (new nodes)
-    long along_edges = 0;     ///< of them, along an existing edge
-    long refused = 0;         ///< failed elements with no crack of acceptable quality
-    long separated_nodes = 0; ///< node copies made by separation
-    long opened = 0;          ///< failed elements made elastic again by an open crack
-    long wake = 0;            ///< of them, without a crack of their own (beside a crack face)
-    long detached = 0;        ///< failed elements deformed beyond use, cut free
-  };
-  const CrackStats& crack_stats() const { return crack_stats_; }
+  /// Cracks formed from failed elements so far (solver/topology.h).
+  using CrackStats = solver::CrackStats;
+  const CrackStats& crack_stats() const { return topology_.stats(); }
   /// True when some section forms cracks (failure model with crack != none).
-  bool forms_cracks() const { return forms_cracks_; }
+  bool forms_cracks() const { return topology_.forms_cracks(); }
   /// Connected components of the mesh (cells sharing a node are joined):
   /// the number of fragments and the fragment of every cell.
-  std::int32_t fragments() const { return fragments_; }
-  std::span<const std::int32_t> fragment_of_cell() const { return fragment_; }
+  std::int32_t fragments() const { return topology_.fragments(); }
+  std::span<const std::int32_t> fragment_of_cell() const { return topology_.fragment_of_cell(); }
   /// Current connectivity (3 per cell in 2D; in 3D cell c is cells()[cell_offsets()[c] ..
   /// cell_offsets()[c + 1]) of type cell_types()[c]) and the section and body of every cell.
   std::span<const std::int32_t> cells() const { return cells_; }
@@ -162,7 +152,9 @@ public:
   std::span<const std::int32_t> cell_body() const { return body_; }
   /// Per cell: bit k set when its edge from local node k to k+1 is a crack
   /// face (2D); in 3D bit f for local face f of mesh::faces_of (type).
-  std::span<const std::uint8_t> crack_edges() const { return crack_edges_; }
+  std::span<const std::uint8_t> crack_edges() const { return topology_.crack_edges(); }
+  /// The topology-change object: crack state, fragments, counters.
+  const Topology& topology() const { return topology_; }
   /// The constraints in force: the model's, then those the topology changes
   /// gave to new nodes (copies of constrained nodes). reactions() follows
   /// this order.
@@ -194,21 +186,22 @@ public:
 
 private:
   void rebuild_mesh_data();
-  /// Form the cracks of the elements that failed in the last step.
+  /// The mesh arrays, for the topology object.
+  MeshRef mesh_ref() { return {dim_, x_, cells_, cell_offsets_, cell_types_}; }
+  /// Form the cracks that failed elements ask for (topology_.plan), or the
+  /// given ones: the mesh changes, the state is carried over, open cracks
+  /// relieve their cells, and the kinetic energy lost to re-lumping is
+  /// booked.
   void form_cracks();
-  void form_cracks_3d();
-  void apply_cracks_3d(const std::vector<mesh::CrackRequest>& requests, mesh::CrackMethod method);
-  /// The crack method of the 3D model's failing parts (one per model).
-  mesh::CrackMethod crack_method_3d() const;
-  void count_fragments();
-  /// Add a batch's counts to crack_stats_.
-  void count_batch(const mesh::TopologyChange& change);
-  void apply_cracks(const std::vector<mesh::CrackRequest>& split,
-                    const std::vector<mesh::CrackRequest>& separate);
-  /// Carry the state over a change made by mesh::form_cracks (x_, cells_
-  /// already changed): new nodes, per-cell arrays, constraints, masses,
-  /// contact and bonds, the failure state, opened cracks, fragments.
+  void form_cracks(const CrackPlan& plan);
+  /// Carry the solver's state over a change made by topology_.change (x_,
+  /// cells_ already changed): new nodes, per-cell arrays, constraints,
+  /// masses, contact and bonds, fragments. The element sets' failure state
+  /// is carried by the caller.
   void apply_topology_change(const mesh::TopologyChange& change);
+  /// No element may come out of a topology change inverted: else
+  /// topology_failure_ says which (the run cannot go on).
+  void check_inversion();
   double nodal_kinetic_energy() const;
 
   /// The element bound combined with the contact and bond springs.
@@ -247,27 +240,9 @@ private:
   std::vector<model::DofConstraint> constraints_;
   std::vector<model::DofLoad> loads_;
   std::vector<std::int32_t> node_of_model_; ///< model node -> current node
-  std::int32_t cells_at_renumber_ = 0;
-  // Cracks: flagged edges (bits per cell), the crack of every cracked cell
-  // (pieces of one failed element share it; -1: none), fragments.
-  bool forms_cracks_ = false;
-  std::vector<std::uint8_t> crack_edges_;
-  /// 3D: per-cell softening, failed and mode, reused by form_cracks_3d.
-  std::array<std::vector<double>, 3> cell_scratch_;
-  /// 3D, per node: separated by a crack (it has copies, or is one).
-  std::vector<std::uint8_t> node_separated_;
-  std::vector<std::int32_t> crack_group_;
-  std::int32_t next_crack_group_ = 0;
-  std::vector<std::int32_t> fragment_;
-  std::int32_t fragments_ = 1;
-  CrackStats crack_stats_;
+  /// Crack state, fragments and their counters.
+  Topology topology_;
   std::string topology_failure_;
-  /// Principal stretches outside [min, max] cut a failed element free.
-  static constexpr double detach_stretch_min = 0.5, detach_stretch_max = 2.0;
-  /// Failed cells whose cracks were all deferred at mesh version
-  /// deferred_version_ (not asked again until the mesh changes).
-  std::vector<std::int32_t> deferred_cells_;
-  int deferred_version_ = -1;
 
   // State (flat, per dof)
   std::vector<double> u_, v_, a_, f_;
