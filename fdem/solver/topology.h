@@ -147,6 +147,9 @@ public:
   /// Per cell: bit k set when its edge from local node k to k+1 is a crack
   /// face (2D); in 3D bit f for local face f of mesh::faces_of (type).
   std::span<const std::uint8_t> crack_edges() const { return crack_edges_; }
+  /// Per cell: its crack group (the pieces of one failed element share
+  /// it), -1 for a cell without a crack.
+  std::span<const std::int32_t> crack_group() const { return crack_group_; }
   std::size_t memory_bytes() const;
 
 private:
