@@ -550,16 +550,17 @@ void BM_kernel_forces(benchmark::State& state)
   const MinimalLoop m(*w.model, 1);
   std::vector<double> slot(1, 0.0);
   const auto& els = w.solver.elements();
+  element::MaterialState material = els.initial_state();
   for (auto _ : state)
   {
     double e = 0;
     switch (impl)
     {
     case 0:
-      els.add_internal_forces(d.u, d.f, true, slot);
+      els.add_internal_forces(material, d.u, d.f, true, slot);
       break;
     case 1:
-      els.add_internal_forces(d.u, d.f, false, slot);
+      els.add_internal_forces(material, d.u, d.f, false, slot);
       break;
     case 2:
     case 3:
@@ -1643,8 +1644,8 @@ void BM_ply_failure_step(benchmark::State& state)
   long plastic = 0, failed = 0;
   for (std::int32_t e = 0; e < s.elements().size(); ++e)
   {
-    plastic += s.elements().failure_state().kappa[e] > 0;
-    failed += s.elements().failure_state().failed[e];
+    plastic += s.material_state().history_of(e)[0] > 0; // kappa (HoffmanLaw)
+    failed += s.material_state().failed[e];
   }
   if (!s.material_failure().empty())
     state.SkipWithError(s.material_failure().c_str());
@@ -1872,11 +1873,12 @@ void BM_solid_forces(benchmark::State& state)
   for (std::size_t i = 0; i < u.size(); ++i)
     u[i] = 1e-4 * std::sin(0.37 * static_cast<double>(i));
   double e = 0;
+  element::MaterialState material = el.initial_state();
   timed_steps(state, el.size(),
               [&]
               {
                 std::fill(f.begin(), f.end(), 0.0);
-                el.add_internal_forces(u, f, true, std::span<double>(&e, 1), {});
+                el.add_internal_forces(material, u, f, true, std::span<double>(&e, 1), {});
               });
   state.counters["geom_B/elem"] =
       static_cast<double>(el.memory_bytes()) / static_cast<double>(el.size());

@@ -6,6 +6,7 @@ add_library(fdem
   driver/run.cpp
   element/block_schedule.cpp
   element/failure_band.cpp
+  element/law_registry.cpp
   element/solid3d.cpp
   element/tri3_plane_stress.cpp
   io/atomic_file.cpp
@@ -13,6 +14,7 @@ add_library(fdem
   io/xdmf_writer.cpp
   material/elastic_material.cpp
   material/hoffman.cpp
+  material/hoffman_law.cpp
   material/material_library.cpp
   mesh/geo_scan.cpp
   mesh/gmsh_reader.cpp

@@ -275,7 +275,9 @@ RunSummary run(const model::Model& model, const RunOptions& options)
       const auto nc = static_cast<std::size_t>(solver.element_set().size());
       eps.resize(3 * nc);
       sig.resize(3 * nc);
-      solver.elements().strain_stress(u_n, eps, sig);
+      solver.elements().has_failure()
+          ? solver.elements().strain_stress(solver.material_state(), u_n, eps, sig)
+          : solver.elements().strain_stress(u_n, eps, sig);
       if (want_s)
         xdmf.cell_tensor("stress", sig);
       if (want_e)
@@ -289,7 +291,7 @@ RunSummary run(const model::Model& model, const RunOptions& options)
       cell_a.assign(nc, 0.0);
       cell_b.assign(nc, 0.0);
       cell_c.assign(nc, 0.0);
-      solver.solids().cell_failure(cell_a, cell_b, cell_c);
+      solver.solids().cell_failure(solver.material_state(), cell_a, cell_b, cell_c);
       xdmf.cell_scalar("softening", cell_a);
       xdmf.cell_scalar("failed", cell_b);
       xdmf.cell_scalar("failure_mode", cell_c);
@@ -297,20 +299,18 @@ RunSummary run(const model::Model& model, const RunOptions& options)
     if (solver.elements().has_failure())
     {
       // The intra-ply failure state per cell.
-      const auto& st = solver.elements().failure_state();
+      const auto& st = solver.material_state();
       const auto nc = static_cast<std::size_t>(solver.element_set().size());
       cell_a.assign(nc, 0.0);
       cell_b.assign(nc, 0.0);
       cell_c.assign(nc, 0.0);
       cell_t.assign(3 * nc, 0.0);
+      solver.elements().cell_failure(st, cell_a, cell_b, cell_c);
       for (std::size_t c = 0; c < nc; ++c)
       {
-        cell_a[c] = st.failed[c] ? 1.0 : st.kappa_u[c] > 0 ? st.kappa[c] / st.kappa_u[c] : 0.0;
-        cell_b[c] = st.failed[c];
-        cell_c[c] = st.mode[c];
-        cell_t[3 * c] = st.eps_p[3 * c];
-        cell_t[3 * c + 1] = st.eps_p[3 * c + 1];
-        cell_t[3 * c + 2] = 0.5 * st.eps_p[3 * c + 2];
+        cell_t[3 * c] = st.strain[3 * c];
+        cell_t[3 * c + 1] = st.strain[3 * c + 1];
+        cell_t[3 * c + 2] = 0.5 * st.strain[3 * c + 2];
       }
       xdmf.cell_scalar("softening", cell_a);
       xdmf.cell_scalar("failed", cell_b);

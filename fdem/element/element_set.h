@@ -4,6 +4,8 @@
 /// keep their elements in flat arrays and run data-oriented kernels
 /// (element/tri3_plane_stress.h in 2D, element/solid3d.h in 3D).
 
+#include "element/material_state.h"
+
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -31,27 +33,33 @@ public:
   /// Number of elements (cells of the mesh, in mesh order).
   virtual std::int32_t size() const = 0;
 
-  /// f += f_int(u). Must be called by every thread of an enclosing OpenMP
-  /// parallel region (or outside any, then serially). With `energy`, each
-  /// thread adds its share of the strain energy to
-  /// energy_slot[omp_get_thread_num()]; the energy dissipated by a failure
-  /// model goes to dissipation_slot[thread]. An integration point that
+  /// The material history of the set, fresh (material/law.h): what
+  /// add_internal_forces advances. Empty without a failure law.
+  virtual MaterialState initial_state() const = 0;
+
+  /// f += f_int(u), advancing the material state (from initial_state();
+  /// without a failure law it may be empty). Must be called by every thread
+  /// of an enclosing OpenMP parallel region (or outside any, then
+  /// serially). With `energy`, each thread adds its share of the strain
+  /// energy to energy_slot[omp_get_thread_num()]; the energy dissipated by
+  /// a failure law goes to dissipation_slot[thread]. An integration point that
   /// fails within this call loses its stress between two steps, faster than
   /// the softening law can follow, so the elastic energy it holds at the
   /// trial state (the strain of u about its old plastic strain) leaves the
   /// strain energy at once: where that is more than the law's dissipation
   /// of the point in this call, the excess goes to release_slot[thread] (if
   /// given), to be booked as dissipated in its own account.
-  virtual void add_internal_forces(std::span<const double> u, std::span<double> f, bool energy,
-                                   std::span<double> energy_slot,
+  virtual void add_internal_forces(MaterialState& state, std::span<const double> u,
+                                   std::span<double> f, bool energy, std::span<double> energy_slot,
                                    std::span<double> dissipation_slot,
                                    std::span<double> release_slot) const = 0;
   /// Lumped mass: each node gets its share of every element around it.
   virtual void add_lumped_mass(std::span<double> node_mass) const = 0;
   /// Exact element bound of the lumped-mass central-difference limit.
   virtual StableStep stable_time_step(std::span<const double> x) const = 0;
-  /// Strain energy (serial; for tests and output).
-  virtual double strain_energy(std::span<const double> u) const = 0;
+  /// Strain energy at u with the material state (serial; for tests and
+  /// output; the state does not advance).
+  virtual double strain_energy(const MaterialState& state, std::span<const double> u) const = 0;
   /// Smallest det F over the elements, and where (cell may be null).
   virtual double min_jacobian(std::span<const double> u, std::int32_t* cell = nullptr) const = 0;
   virtual std::size_t memory_bytes() const = 0;

@@ -12,12 +12,6 @@
 namespace fdem::element
 {
 
-void check_failure_model(const Section& sec, const std::string& source)
-{
-  if (const auto why = material::hoffman_problem(sec.failure.strengths); !why.empty())
-    throw InputError(fmt::format("{}: part '{}': {}", source, sec.name, why));
-}
-
 void ply_direction(const SectionFailure& f, double& c, double& s)
 {
   const double a = f.angle_deg * std::numbers::pi / 180;

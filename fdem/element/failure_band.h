@@ -13,10 +13,6 @@
 namespace fdem::element
 {
 
-/// Throws InputError ("source: part 'name': why") when the failure model
-/// of section sec refuses its strengths (material::hoffman_problem).
-void check_failure_model(const Section& sec, const std::string& source);
-
 /// cos and sin of the section's ply angle (the fibre direction in the xy
 /// plane).
 void ply_direction(const SectionFailure& f, double& c, double& s);

@@ -7,17 +7,22 @@
 #include "material/elastic_material.h"
 #include "mesh/crack_method.h"
 
+#include <array>
 #include <string>
 
 namespace fdem::element
 {
 
-/// Intra-ply failure of a section (paper section 6): the Hoffman criterion
-/// with fracture-energy softening of material/hoffman.h, in the ply's
-/// material axes.
+/// Intra-ply failure of a section: a material law of the registry
+/// (element/law_registry.h; material/law.h), e.g. the Hoffman criterion
+/// with fracture-energy softening (paper section 6, material/hoffman_law.h)
+/// or Hashin's criteria with damage softening (material/hashin.h), in the
+/// ply's material axes.
 struct SectionFailure
 {
   bool enabled = false;
+  std::string law = "hoffman";        ///< its name in the registry
+  std::array<double, 4> parameters{}; ///< the law's own keys (HashinLaw: alpha)
   material::Strengths strengths;
   double angle_deg = 0;               ///< fibre direction from the global x axis
   material::Stiffness2D Qm{};         ///< plane-stress stiffness in material axes

@@ -2,6 +2,9 @@
 
 #include "core/error.h"
 #include "element/failure_band.h"
+#include "element/law_registry.h"
+#include "element/law_set.h"
+#include "element/solid3d_kernel.h"
 
 #include <Eigen/Eigenvalues>
 #include <fmt/format.h>
@@ -101,331 +104,11 @@ const Reference& reference_of(CellType t)
   return t == CellType::tetrahedron4 ? tet : t == CellType::wedge6 ? wedge : hex;
 }
 
-/// S = C E for the orthotropic-about-z stiffness (13 entries, see ctab_),
-/// Voigt [xx, yy, zz, xy, yz, xz], engineering shear in E.
-inline void stress_from(const double* c, const double e[6], double s[6])
-{
-  s[0] = c[0] * e[0] + c[1] * e[1] + c[2] * e[2] + c[3] * e[3];
-  s[1] = c[1] * e[0] + c[4] * e[1] + c[5] * e[2] + c[6] * e[3];
-  s[2] = c[2] * e[0] + c[5] * e[1] + c[7] * e[2] + c[8] * e[3];
-  s[3] = c[3] * e[0] + c[6] * e[1] + c[8] * e[2] + c[9] * e[3];
-  s[4] = c[10] * e[4] + c[11] * e[5];
-  s[5] = c[11] * e[4] + c[12] * e[5];
-}
-
-/// Green-Lagrange (FINITE) or small strain of the displacement gradient H,
-/// Voigt [xx, yy, zz, xy, yz, xz] with engineering shear:
-/// E = 1/2 (H + H^T + H^T H).
-template <bool FINITE> inline void strain_from(const double H[3][3], double E[6])
-{
-  E[0] = H[0][0], E[1] = H[1][1], E[2] = H[2][2];
-  E[3] = H[0][1] + H[1][0], E[4] = H[1][2] + H[2][1], E[5] = H[0][2] + H[2][0];
-  if constexpr (FINITE)
-  {
-    double HtH[3][3];
-    for (int i = 0; i < 3; ++i)
-      for (int j = i; j < 3; ++j)
-        HtH[i][j] = H[0][i] * H[0][j] + H[1][i] * H[1][j] + H[2][i] * H[2][j];
-    E[0] += 0.5 * HtH[0][0];
-    E[1] += 0.5 * HtH[1][1];
-    E[2] += 0.5 * HtH[2][2];
-    E[3] += HtH[0][1];
-    E[4] += HtH[1][2];
-    E[5] += HtH[0][2];
-  }
-}
-
-/// H = du/dX at a point: H_ij = sum_a u_ia dN_a/dx_j, g holding dN/dx,
-/// dN/dy, dN/dz (NPC each).
-template <int NPC>
-inline void point_gradient(const double (&ue)[3][NPC], const double* g, double H[3][3])
-{
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-    {
-      double sum = 0;
-      for (int a = 0; a < NPC; ++a)
-        sum += ue[i][a] * g[j * NPC + a];
-      H[i][j] = sum;
-    }
-}
-
-/// w P: the first Piola-Kirchhoff stress (I + H) S (FINITE) or S, times w.
-template <bool FINITE>
-inline void first_piola(const double H[3][3], const double S[6], double w, double P[3][3])
-{
-  const double St[3][3] = {{S[0], S[3], S[5]}, {S[3], S[1], S[4]}, {S[5], S[4], S[2]}};
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-    {
-      double pv = St[i][j];
-      if constexpr (FINITE)
-        pv += H[i][0] * St[0][j] + H[i][1] * St[1][j] + H[i][2] * St[2][j];
-      P[i][j] = w * pv;
-    }
-}
-
-/// fe_ia += sum_j P_ij dN_a/dx_j at a point.
-template <int NPC>
-inline void add_point_forces(const double P[3][3], const double* g, double (&fe)[3][NPC])
-{
-  for (int i = 0; i < 3; ++i)
-    for (int a = 0; a < NPC; ++a)
-      fe[i][a] += P[i][0] * g[a] + P[i][1] * g[NPC + a] + P[i][2] * g[2 * NPC + a];
-}
-
-/// Forces of elements [e0, e1) of one group. NPC nodes, NGP points.
-template <int NPC, int NGP, bool FINITE, bool ENERGY>
-double solid_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __restrict conn,
-                    const double* __restrict geom, const std::int32_t* __restrict section,
-                    const double* __restrict ctab, const double* __restrict u, double* __restrict f)
-{
-  constexpr int G = 3 * NPC + 1;
-  double energy = 0;
-  for (std::int32_t e = e0; e < e1; ++e)
-  {
-    const std::int32_t* n = conn + static_cast<std::size_t>(e) * NPC;
-    double ue[3][NPC];
-    for (int a = 0; a < NPC; ++a)
-      for (int i = 0; i < 3; ++i)
-        ue[i][a] = u[3 * static_cast<std::size_t>(n[a]) + i];
-    const double* c = ctab + 13 * section[e];
-    double fe[3][NPC] = {};
-    for (int q = 0; q < NGP; ++q)
-    {
-      const double* g = geom + (static_cast<std::size_t>(e) * NGP + q) * G;
-      double H[3][3];
-      point_gradient<NPC>(ue, g, H);
-      double E[6];
-      strain_from<FINITE>(H, E);
-      double S[6];
-      stress_from(c, E, S);
-      const double w = g[3 * NPC];
-      if constexpr (ENERGY)
-        energy +=
-            0.5 * w *
-            (S[0] * E[0] + S[1] * E[1] + S[2] * E[2] + S[3] * E[3] + S[4] * E[4] + S[5] * E[5]);
-      // w P = w F S (first Piola-Kirchhoff), assembled into the element forces.
-      double P[3][3];
-      first_piola<FINITE>(H, S, w, P);
-      add_point_forces<NPC>(P, g, fe);
-    }
-    for (int a = 0; a < NPC; ++a)
-      for (int i = 0; i < 3; ++i)
-        f[3 * static_cast<std::size_t>(n[a]) + i] += fe[i][a];
-  }
-  return energy;
-}
-
-/// What the failure kernel needs besides the geometry.
-/// out = M v, M row-major 6 x 6 (ply-axes rotations and stiffnesses).
-inline void mul6(const double* __restrict M, const double* __restrict v, double* __restrict out)
-{
-  for (int i = 0; i < 6; ++i)
-  {
-    double t = 0;
-    for (int j = 0; j < 6; ++j)
-      t += M[6 * i + j] * v[j];
-    out[i] = t;
-  }
-}
-
-/// out = M^T v (a stress from the ply axes back to global axes by T^T).
-inline void mul6t(const double* __restrict M, const double* __restrict v, double* __restrict out)
-{
-  for (int i = 0; i < 6; ++i)
-  {
-    double t = 0;
-    for (int j = 0; j < 6; ++j)
-      t += M[6 * j + i] * v[j];
-    out[i] = t;
-  }
-}
-
-struct FailureContext
-{
-  const Solid3D::FailureData* fd = nullptr;
-  Solid3D::FailureState* st = nullptr;
-  const double* lc = nullptr;         ///< per cell, fibre and matrix
-  const std::int32_t* cell = nullptr; ///< global cell of each element of the group
-  std::int64_t gp0 = 0;               ///< the group's first point
-  double dissipation = 0;
-  double released = 0; ///< see ElementSet::add_internal_forces (release_slot)
-  std::int32_t bad = -1;
-  double bad_stress[6] = {};
-};
-
-/// As solid_forces, with the Hoffman model of paper section 6 at every
-/// integration point: points that never yielded are checked in global axes
-/// (Pg, pg); the others, and those beyond the surface, go through the 3D
-/// return in material axes (the Green-Lagrange or small strain rotated by
-/// T about z, the stress rotated back by T^T).
-template <int NPC, int NGP, bool FINITE, bool ENERGY>
-double solid_forces_failure(std::int32_t e0, std::int32_t e1, const std::int32_t* __restrict conn,
-                            const double* __restrict geom, const std::int32_t* __restrict section,
-                            const double* __restrict ctab, const double* __restrict u,
-                            double* __restrict f, FailureContext& ctx)
-{
-  constexpr int G = 3 * NPC + 1;
-  double energy = 0;
-  for (std::int32_t e = e0; e < e1; ++e)
-  {
-    const std::int32_t* n = conn + static_cast<std::size_t>(e) * NPC;
-    double ue[3][NPC];
-    for (int a = 0; a < NPC; ++a)
-      for (int i = 0; i < 3; ++i)
-        ue[i][a] = u[3 * static_cast<std::size_t>(n[a]) + i];
-    const double* c = ctab + 13 * section[e];
-    const Solid3D::FailureData& d = ctx.fd[section[e]];
-    double fe[3][NPC] = {};
-    for (int q = 0; q < NGP; ++q)
-    {
-      const double* g = geom + (static_cast<std::size_t>(e) * NGP + q) * G;
-      double H[3][3];
-      point_gradient<NPC>(ue, g, H);
-      double E[6];
-      strain_from<FINITE>(H, E);
-      double S[6];
-      stress_from(c, E, S);
-      const double w = g[3 * NPC];
-      double we =
-          0.5 * w *
-          (S[0] * E[0] + S[1] * E[1] + S[2] * E[2] + S[3] * E[3] + S[4] * E[4] + S[5] * E[5]);
-      if (d.enabled)
-      {
-        const std::int64_t p = ctx.gp0 + static_cast<std::int64_t>(e) * NGP + q;
-        auto& st = *ctx.st;
-        bool check = st.kappa_u[p] != 0 && st.failed[p] != 2;
-        if (st.failed[p] == 2)
-        {
-          // Cracked: elastic about the frozen plastic strain (material axes).
-          double em[6], sm[6];
-          mul6(d.T, E, em);
-          for (int i = 0; i < 6; ++i)
-            em[i] -= st.eps_p[6 * p + i];
-          mul6(d.Cm.data(), em, sm);
-          mul6t(d.T, sm, S);
-          double ee = 0;
-          for (int i = 0; i < 6; ++i)
-            ee += sm[i] * em[i];
-          we = 0.5 * w * ee;
-        }
-        else if (!check)
-        {
-          double ps[6];
-          mul6(d.Pg, S, ps);
-          double phi = 0;
-          for (int i = 0; i < 6; ++i)
-            phi += 0.5 * S[i] * ps[i] + d.pg[i] * S[i];
-          check = phi > 1;
-        }
-        if (check)
-        {
-          // Material axes.
-          double em[6];
-          mul6(d.T, E, em);
-          if (st.kappa_u[p] == 0)
-          {
-            // First yield: the mode and the softening of this point.
-            double sm[6];
-            mul6(d.Cm.data(), em, sm);
-            const auto mode = material::failure_mode_3d(d.h, sm);
-            const bool fibre = mode == material::FailureMode::fibre;
-            const double lc = ctx.lc[2 * static_cast<std::size_t>(ctx.cell[e]) + (fibre ? 0 : 1)];
-            const auto soft = material::softening_for(fibre ? d.ft_fibre : d.ft_matrix,
-                                                      fibre ? d.Gf_fibre : d.Gf_matrix, lc);
-            st.mode[p] = static_cast<std::uint8_t>(mode);
-            st.kappa_u[p] = soft.kappa_u;
-          }
-          const bool fibre = st.mode[p] == static_cast<std::uint8_t>(material::FailureMode::fibre);
-          const material::Softening soft{fibre ? d.ft_fibre : d.ft_matrix, st.kappa_u[p]};
-          material::PlasticState3D ps;
-          std::copy_n(&st.eps_p[6 * p], 6, ps.eps_p);
-          ps.kappa = st.kappa[p];
-          double sm[6];
-          const auto r = material::hoffman_return_3d(d.h, d.Cm, soft, em, ps, sm);
-          if (!r.converged)
-          {
-            if (ctx.bad < 0)
-            {
-              ctx.bad = ctx.cell[e];
-              std::copy_n(sm, 6, ctx.bad_stress);
-            }
-          }
-          else
-          {
-            const double diss = r.dissipation;
-            if (r.failed && st.failed[p] == 0)
-            {
-              // Failure within this step: the point's stress drops to zero
-              // between two steps, faster than the softening law can
-              // follow, so the elastic energy it holds at the trial state
-              // (the strain of u_n about its old plastic strain) leaves the
-              // strain energy at once. Where that is more than the law's
-              // dissipation in the step, the excess is booked apart, so
-              // that the energy audit holds (as the eroded energy of
-              // element-deletion codes).
-              double et[6], st6[6], psi = 0;
-              for (int i = 0; i < 6; ++i)
-                et[i] = em[i] - st.eps_p[6 * p + i];
-              mul6(d.Cm.data(), et, st6);
-              for (int i = 0; i < 6; ++i)
-                psi += 0.5 * st6[i] * et[i];
-              if (psi > diss)
-                ctx.released += w * (psi - diss);
-            }
-            std::copy_n(ps.eps_p, 6, &st.eps_p[6 * p]);
-            st.kappa[p] = ps.kappa;
-            if (r.failed)
-              st.failed[p] = 1;
-            ctx.dissipation += w * diss;
-            mul6t(d.T, sm, S);
-            double ee = 0;
-            for (int i = 0; i < 6; ++i)
-              ee += sm[i] * (em[i] - ps.eps_p[i]);
-            we = 0.5 * w * ee;
-          }
-        }
-      }
-      if constexpr (ENERGY)
-        energy += we;
-      // w P = w F S (first Piola-Kirchhoff), assembled into the element forces.
-      double P[3][3];
-      first_piola<FINITE>(H, S, w, P);
-      add_point_forces<NPC>(P, g, fe);
-    }
-    for (int a = 0; a < NPC; ++a)
-      for (int i = 0; i < 3; ++i)
-        f[3 * static_cast<std::size_t>(n[a]) + i] += fe[i][a];
-  }
-  return energy;
-}
-
-using FailureKernel = double (*)(std::int32_t, std::int32_t, const std::int32_t*, const double*,
-                                 const std::int32_t*, const double*, const double*, double*,
-                                 FailureContext&);
-
-template <int NPC, int NGP> FailureKernel pick_failure(bool finite, bool energy)
-{
-  if (finite)
-    return energy ? solid_forces_failure<NPC, NGP, true, true>
-                  : solid_forces_failure<NPC, NGP, true, false>;
-  return energy ? solid_forces_failure<NPC, NGP, false, true>
-                : solid_forces_failure<NPC, NGP, false, false>;
-}
-
-FailureKernel failure_kernel_for(CellType t, bool finite, bool energy)
-{
-  switch (t)
-  {
-  case CellType::tetrahedron4:
-    return pick_failure<4, 1>(finite, energy);
-  case CellType::wedge6:
-    return pick_failure<6, 2>(finite, energy);
-  default:
-    return pick_failure<8, 8>(finite, energy);
-  }
-}
+using solid::add_point_forces;
+using solid::first_piola;
+using solid::point_gradient;
+using solid::strain_from;
+using solid::stress_from;
 
 /// Forces of affine wedges (top triangle = bottom triangle translated, so
 /// that the Jacobian is constant): per element only grad xi, grad eta,
@@ -590,6 +273,15 @@ double affine_wedge_forces(std::int32_t e0, std::int32_t e1, const std::int32_t*
 
 using Kernel = double (*)(std::int32_t, std::int32_t, const std::int32_t*, const double*,
                           const std::int32_t*, const double*, const double*, double*);
+
+/// The general kernel without a failure law.
+template <int NPC, int NGP, bool FINITE, bool ENERGY>
+double solid_forces(std::int32_t e0, std::int32_t e1, const std::int32_t* __restrict conn,
+                    const double* __restrict geom, const std::int32_t* __restrict section,
+                    const double* __restrict ctab, const double* __restrict u, double* __restrict f)
+{
+  return solid::solid_forces<NPC, NGP, FINITE, ENERGY>(e0, e1, conn, geom, section, ctab, u, f);
+}
 
 template <int NPC, int NGP> Kernel pick(bool finite, bool energy)
 {
@@ -910,20 +602,19 @@ void Solid3D::build(std::span<const double> x, std::span<const std::int32_t> cel
 
 void Solid3D::build_failure(std::span<const double> x, const std::string& source)
 {
-  fdata_.assign(sections_.size(), {});
+  axes_.assign(sections_.size(), {});
   has_failure_ = false;
-  state_ = {};
+  law_.reset();
   lc_.clear();
-  bad_return_.clear();
+  const LawEntry* law = nullptr;
   for (std::size_t k = 0; k < sections_.size(); ++k)
   {
     const auto& sf = sections_[k].failure;
     if (!sf.enabled)
       continue;
-    check_failure_model(sections_[k], source);
-    auto& d = fdata_[k];
+    law = &set_law(sections_, k, law, source);
+    auto& d = axes_[k];
     d.enabled = true;
-    d.h = material::hoffman_3d(sf.strengths);
     d.Cm = sf.Cm;
     // T: engineering strain [xx, yy, zz, xy, yz, xz] to the ply axes, a
     // rotation by the ply angle about z.
@@ -956,39 +647,11 @@ void Solid3D::build_failure(std::span<const double> x, const std::string& source
       throw std::logic_error(fmt::format("section '{}': the failure model's stiffness and ply "
                                          "angle do not give the section's stiffness",
                                          sections_[k].name));
-    // The stress in ply axes is Ts sigma_g with Ts = T^-T.
-    const Eigen::Matrix<double, 6, 6> Ts = Tm.inverse().transpose();
-    Eigen::Matrix<double, 6, 6> P;
-    Eigen::Matrix<double, 6, 1> pv;
-    for (int i = 0; i < 6; ++i)
-    {
-      pv(i) = d.h.p[i];
-      for (int j = 0; j < 6; ++j)
-        P(i, j) = d.h.P[6 * i + j];
-    }
-    const Eigen::Matrix<double, 6, 6> Pg = Ts.transpose() * P * Ts;
-    const Eigen::Matrix<double, 6, 1> pg = Ts.transpose() * pv;
-    for (int i = 0; i < 6; ++i)
-    {
-      d.pg[i] = pg(i);
-      for (int j = 0; j < 6; ++j)
-        d.Pg[6 * i + j] = Pg(i, j);
-    }
-    d.ft_fibre = sf.strengths.Xt, d.ft_matrix = sf.strengths.Yt;
-    d.Gf_fibre = sf.Gf_fibre, d.Gf_matrix = sf.Gf_matrix;
     has_failure_ = true;
   }
   if (!has_failure_)
     return;
-  std::int64_t points = 0;
-  for (const auto& g : groups_)
-    points += static_cast<std::int64_t>(g.cell.size()) * g.ngp;
-  const auto np = static_cast<std::size_t>(points);
-  state_.eps_p.assign(6 * np, 0.0);
-  state_.kappa.assign(np, 0.0);
-  state_.kappa_u.assign(np, 0.0);
-  state_.mode.assign(np, 0);
-  state_.failed.assign(np, 0);
+  law_ = law->solid(sections_, axes_);
   // Band widths: the cell's extent along the crack normal of each mode
   // (fibre: the fibre direction; matrix: normal to the fibres in the ply
   // plane), the through-thickness cracks of a ply; or the cube root of its
@@ -1009,14 +672,33 @@ void Solid3D::build_failure(std::span<const double> x, const std::string& source
     }
 }
 
-void Solid3D::cell_failure(std::span<double> softening, std::span<double> failed,
-                           std::span<double> mode) const
+const char* Solid3D::law_name() const
+{
+  return law_ ? law_->name() : nullptr;
+}
+
+MaterialState Solid3D::initial_state() const
+{
+  if (!has_failure_)
+    return {};
+  return fresh_material_state(state_points(), 6, law_->history());
+}
+
+void Solid3D::cell_failure(const MaterialState& st, std::span<double> softening,
+                           std::span<double> failed, std::span<double> mode) const
 {
   std::fill(softening.begin(), softening.end(), 0.0);
   std::fill(failed.begin(), failed.end(), 0.0);
   std::fill(mode.begin(), mode.end(), 0.0);
   if (!has_failure_)
     return;
+  std::vector<std::int32_t> section(st.points());
+  for (const auto& grp : groups_)
+    for (std::size_t e = 0; e < grp.cell.size(); ++e)
+      for (int q = 0; q < grp.ngp; ++q)
+        section[static_cast<std::size_t>(grp.gp_offset) + e * grp.ngp + q] = grp.section[e];
+  std::vector<double> point_softening(st.points());
+  law_->softening(st, section, point_softening);
   for (const auto& grp : groups_)
     for (std::size_t e = 0; e < grp.cell.size(); ++e)
     {
@@ -1027,19 +709,17 @@ void Solid3D::cell_failure(std::span<double> softening, std::span<double> failed
       for (int q = 0; q < grp.ngp; ++q)
       {
         const auto p = static_cast<std::size_t>(grp.gp_offset) + e * grp.ngp + q;
-        nf += state_.failed[p] ? 1 : 0;
-        cracked = cracked || state_.failed[p] == 2;
-        sum += state_.failed[p]        ? 1.0
-               : state_.kappa_u[p] > 0 ? state_.kappa[p] / state_.kappa_u[p]
-                                       : 0.0;
-        mode[c] = std::max(mode[c], static_cast<double>(state_.mode[p]));
+        nf += st.failed[p] ? 1 : 0;
+        cracked = cracked || st.failed[p] == 2;
+        sum += st.failed[p] ? 1.0 : point_softening[p];
+        mode[c] = std::max(mode[c], static_cast<double>(st.mode[p]));
       }
       softening[c] = sum / grp.ngp;
       failed[c] = cracked ? 2.0 : nf == grp.ngp ? 1.0 : 0.0;
     }
 }
 
-void Solid3D::set_cracked(std::int32_t c)
+void Solid3D::set_cracked(MaterialState& st, std::int32_t c) const
 {
   if (!has_failure_)
     return;
@@ -1049,8 +729,8 @@ void Solid3D::set_cracked(std::int32_t c)
         for (int q = 0; q < grp.ngp; ++q)
         {
           const auto p = static_cast<std::size_t>(grp.gp_offset) + e * grp.ngp + q;
-          if (state_.failed[p] == 1)
-            state_.failed[p] = 2;
+          if (st.failed[p] == 1)
+            st.failed[p] = 2;
         }
 }
 
@@ -1063,12 +743,16 @@ std::vector<std::int64_t> Solid3D::first_points() const
   return first;
 }
 
-void Solid3D::inherit_failure_state(const FailureState& old,
+void Solid3D::inherit_failure_state(MaterialState& st, const MaterialState& old,
                                     std::span<const std::int64_t> old_first,
-                                    std::span<const std::int32_t> parent)
+                                    std::span<const std::int32_t> parent) const
 {
   if (!has_failure_)
     return;
+  const int nh = st.nhistory;
+  std::vector<std::int64_t> points;
+  std::vector<std::int32_t> secs;
+  std::vector<double> lcs;
   for (const auto& grp : groups_)
     for (std::size_t e = 0; e < grp.cell.size(); ++e)
     {
@@ -1077,52 +761,46 @@ void Solid3D::inherit_failure_state(const FailureState& old,
       if (pc < 0 || static_cast<std::size_t>(pc) >= old_first.size() || old_first[pc] < 0)
         continue;
       const Section& sec = sections_[grp.section[e]];
-      const FailureData& d = fdata_[grp.section[e]];
       for (int q = 0; q < grp.ngp; ++q)
       {
         const auto p = static_cast<std::size_t>(grp.gp_offset) + e * grp.ngp + q;
         const auto o = static_cast<std::size_t>(old_first[pc]) + q;
-        std::copy_n(&old.eps_p[6 * o], 6, &state_.eps_p[6 * p]);
-        state_.kappa[p] = old.kappa[o];
-        state_.mode[p] = old.mode[o];
-        state_.failed[p] = old.failed[o];
-        state_.kappa_u[p] = old.kappa_u[o];
-        // kappa_u depends on the band width of the element itself.
-        if (old.kappa_u[o] > 0 && sec.failure.enabled)
+        std::copy_n(old.strain_of(o), 6, st.strain_of(p));
+        std::copy_n(old.history_of(o), nh, st.history_of(p));
+        st.mode[p] = old.mode[o];
+        st.failed[p] = old.failed[o];
+        // The law's history depends on the band width of the element itself.
+        if (old.mode[o] != 0 && sec.failure.enabled)
         {
-          const bool fibre =
-              state_.mode[p] == static_cast<std::uint8_t>(material::FailureMode::fibre);
-          state_.kappa_u[p] =
-              material::softening_for(fibre ? d.ft_fibre : d.ft_matrix,
-                                      fibre ? d.Gf_fibre : d.Gf_matrix,
-                                      lc_[2 * static_cast<std::size_t>(c) + (fibre ? 0 : 1)])
-                  .kappa_u;
-          // The same point of the softening law: sbar = 1 - kappa / kappa_u
-          // kept (a failed point stays exhausted).
-          state_.kappa[p] = old.kappa[o] * (state_.kappa_u[p] / old.kappa_u[o]);
+          points.push_back(static_cast<std::int64_t>(p));
+          secs.push_back(grp.section[e]);
+          lcs.insert(lcs.end(), {lc_[2 * static_cast<std::size_t>(c)],
+                                 lc_[2 * static_cast<std::size_t>(c) + 1]});
         }
       }
     }
+  law_->rebanded(st, points, secs, lcs);
 }
 
-void Solid3D::inherit_failure_state(const FailureState& old)
+void Solid3D::inherit_failure_state(MaterialState& st, const MaterialState& old) const
 {
   if (!has_failure_)
     return;
-  if (old.kappa.size() != state_.kappa.size())
+  if (old.points() != st.points())
     throw std::logic_error("Solid3D::inherit_failure_state: the rebuild changed the cells");
-  state_ = old;
+  st = old;
 }
 
-void Solid3D::add_internal_forces(std::span<const double> u, std::span<double> f, bool energy,
-                                  std::span<double> energy_slot, std::span<double> dissipation_slot,
+void Solid3D::add_internal_forces(MaterialState& state, std::span<const double> u,
+                                  std::span<double> f, bool energy, std::span<double> energy_slot,
+                                  std::span<double> dissipation_slot,
                                   std::span<double> release_slot) const
 {
+  if (has_failure_ && state.points() != state_points())
+    throw std::logic_error("Solid3D::add_internal_forces: the material state is not this set's "
+                           "(initial_state())");
   double e_local = 0;
-  double diss_local = 0;
-  double released_local = 0;
-  std::int32_t bad = -1;
-  double bad_stress[6] = {};
+  LawTally tally;
   // Every block of every colour of a group runs the group's kernel.
   auto run_blocks = [&](const Group& grp, auto&& kernel)
   {
@@ -1144,21 +822,15 @@ void Solid3D::add_internal_forces(std::span<const double> u, std::span<double> f
   {
     if (has_failure_)
     {
-      const FailureKernel fk = failure_kernel_for(grp.type, finite_, energy);
-      FailureContext ctx{fdata_.data(), &state_, lc_.data(), grp.cell.data(), grp.gp_offset};
+      const SolidLaw::Kernel fk = law_->kernel(grp.type, finite_, energy);
+      const solid::LawContext ctx{axes_.data(),    law_->data(),  lc_.data(),
+                                  grp.cell.data(), grp.gp_offset, &state};
       run_blocks(grp,
                  [&](std::int32_t e0, std::int32_t e1)
                  {
                    return fk(e0, e1, grp.conn.data(), grp.geom.data(), grp.section.data(),
-                             ctab_.data(), u.data(), f.data(), ctx);
+                             ctab_.data(), u.data(), f.data(), &ctx, &tally);
                  });
-      diss_local += ctx.dissipation;
-      released_local += ctx.released;
-      if (ctx.bad >= 0 && bad < 0)
-      {
-        bad = ctx.bad;
-        std::copy_n(ctx.bad_stress, 6, bad_stress);
-      }
       continue;
     }
     const Kernel k = kernel_for(grp.type, grp.affine, grp.zaligned, finite_, energy);
@@ -1174,29 +846,36 @@ void Solid3D::add_internal_forces(std::span<const double> u, std::span<double> f
   if (!has_failure_)
     return;
   if (!dissipation_slot.empty())
-    dissipation_slot[omp_get_thread_num()] += diss_local;
+    dissipation_slot[omp_get_thread_num()] += tally.dissipation;
   if (!release_slot.empty())
-    release_slot[omp_get_thread_num()] += released_local;
-  if (bad >= 0)
+    release_slot[omp_get_thread_num()] += tally.released;
+  if (tally.bad >= 0)
   {
+    const double* b = tally.bad_stress;
 #pragma omp critical(fdem_failure_message_3d)
-    if (bad_return_.empty())
-      bad_return_ = fmt::format(
-          "element {}: the 3D Hoffman return mapping did not converge (trial stress in material "
+    if (state.message.empty())
+      state.message = fmt::format(
+          "element {}: the 3D {} return mapping did not converge (trial stress in material "
           "axes {:.6g}, {:.6g}, {:.6g}, {:.6g}, {:.6g}, {:.6g} MPa)",
-          bad, bad_stress[0], bad_stress[1], bad_stress[2], bad_stress[3], bad_stress[4],
-          bad_stress[5]);
+          tally.bad, law_title(law_->name()), b[0], b[1], b[2], b[3], b[4], b[5]);
   }
 }
 
-double Solid3D::strain_energy(std::span<const double> u) const
+std::size_t Solid3D::state_points() const
+{
+  std::size_t points = 0;
+  for (const auto& g : groups_)
+    points += g.cell.size() * static_cast<std::size_t>(g.ngp);
+  return points;
+}
+
+double Solid3D::strain_energy(const MaterialState& state, std::span<const double> u) const
 {
   std::vector<double> f(u.size(), 0.0);
   double e = 0;
-  // The failure state must not advance: evaluate on a copy.
-  const FailureState saved = state_;
-  add_internal_forces(u, f, true, std::span<double>(&e, 1), {});
-  state_ = saved;
+  // The material state must not advance: evaluate on a copy.
+  MaterialState copy = state;
+  add_internal_forces(copy, u, f, true, std::span<double>(&e, 1), {});
   return e;
 }
 

@@ -27,18 +27,21 @@
 
 #include "element/block_schedule.h"
 #include "element/element_set.h"
-#include "element/failure_state.h"
+#include "element/material_state.h"
 #include "element/section.h"
-#include "material/hoffman.h"
+#include "material/law.h"
 #include "mesh/mesh.h"
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
 namespace fdem::element
 {
+
+class SolidLaw;
 
 class Solid3D final : public ElementSet
 {
@@ -67,8 +70,13 @@ public:
   /// Volume of cell c (sum of the integration weights).
   double volume(std::int32_t c) const { return volume_[c]; }
 
-  void add_internal_forces(std::span<const double> u, std::span<double> f, bool energy,
-                           std::span<double> energy_slot, std::span<double> dissipation_slot = {},
+  /// The material state per integration point (see below): point q of
+  /// element e of group g is gp_offset(g) + e * ngp + q; the inelastic
+  /// strain has 6 components (engineering shear, ply axes).
+  MaterialState initial_state() const override;
+  void add_internal_forces(MaterialState& state, std::span<const double> u, std::span<double> f,
+                           bool energy, std::span<double> energy_slot,
+                           std::span<double> dissipation_slot = {},
                            std::span<double> release_slot = {}) const override;
   /// Row-sum lumping with the element's own rule: node a gets
   /// rho sum_q w_q N_a(xi_q) (rho V / n for undistorted elements).
@@ -78,7 +86,7 @@ public:
   /// (a symmetric 12, 18 or 24 square eigenproblem): the global limit is at
   /// least the smallest of these.
   StableStep stable_time_step(std::span<const double> x) const override;
-  double strain_energy(std::span<const double> u) const override;
+  double strain_energy(const MaterialState& state, std::span<const double> u) const override;
   double min_jacobian(std::span<const double> u, std::int32_t* cell = nullptr) const override;
   /// Green-Lagrange (finite) or small strain, tensor components xx, yy, zz,
   /// xy, yz, xz, and the Cauchy stress in the same order, per cell (the
@@ -91,49 +99,39 @@ public:
                          std::vector<std::int32_t>& nodes) const;
   std::size_t memory_bytes() const override;
 
-  /// True when some section has a failure model (Hoffman, paper section 6).
+  /// True when some section has a failure model (material/law.h).
   bool has_failure() const { return has_failure_; }
-  /// The failure state per integration point (material axes): point q of
-  /// element e of group g is gp_offset(g) + e * ngp + q.
-  struct FailureState
-  {
-    std::vector<double> eps_p;        ///< plastic strain, 6 per point (engineering shear)
-    std::vector<double> kappa;        ///< softening parameter
-    std::vector<double> kappa_u;      ///< its final value (0 until the point first yields)
-    std::vector<std::uint8_t> mode;   ///< material::FailureMode chosen at first yield
-    std::vector<std::uint8_t> failed; ///< 1: softening exhausted, no stress
-  };
-  const FailureState& failure_state() const { return state_; }
+  /// The name of the failure law, null without one.
+  const char* law_name() const;
   /// Per cell: 0 intact, else the fraction of its points that yielded
   /// (softening) ... 1 when every point has failed; failed: 1 when every
   /// point has failed (no stress), 2 when the cell is cracked (set_cracked);
-  /// and the mode of its first yield.
-  void cell_failure(std::span<double> softening, std::span<double> failed,
+  /// and the mode of its first onset.
+  void cell_failure(const MaterialState& st, std::span<double> softening, std::span<double> failed,
                     std::span<double> mode) const;
   /// The crack through failed cell c is open (its faces separated): its
-  /// points become elastic again about the plastic strain they have now
-  /// (eps_p frozen: the cell is stress-free at this instant), failed = 2.
-  void set_cracked(std::int32_t c);
-  /// Carry the failure state over a rebuild that kept every cell (node
-  /// separation: the same cells, types and order); old from failure_state()
-  /// before the rebuild.
-  void inherit_failure_state(const FailureState& old);
-  /// Per cell: the index of its first integration point in the failure
+  /// points become elastic again about the inelastic strain they have now
+  /// (frozen: the cell is stress-free at this instant), failed = 2.
+  void set_cracked(MaterialState& st, std::int32_t c) const;
+  /// Carry the material state over a rebuild that kept every cell (node
+  /// separation: the same cells, types and order): st = old.
+  void inherit_failure_state(MaterialState& st, const MaterialState& old) const;
+  /// Per cell: the index of its first integration point in the material
   /// state (its points follow).
   std::vector<std::int64_t> first_points() const;
-  /// Carry the failure state over a rebuild that cut cells (split wedges):
-  /// cell c takes the state of the points of its parent[c] in the old state
-  /// (old_first: first_points() before the rebuild; the same cell type, so
-  /// the same number of points), with kappa_u for its own band width.
-  void inherit_failure_state(const FailureState& old, std::span<const std::int64_t> old_first,
-                             std::span<const std::int32_t> parent);
+  /// Carry the material state over a rebuild that cut cells (split
+  /// wedges): cell c of st (this set's initial_state()) takes the state of
+  /// the points of its parent[c] in old (old_first: first_points() before
+  /// the rebuild; the same cell type, so the same number of points), with
+  /// the law's history made right for its own band width.
+  void inherit_failure_state(MaterialState& st, const MaterialState& old,
+                             std::span<const std::int64_t> old_first,
+                             std::span<const std::int32_t> parent) const;
   /// Band width l_c of cell c for a mode (see docs/design.md), mm.
   double band_width(std::int32_t c, material::FailureMode mode) const
   {
     return lc_[2 * static_cast<std::size_t>(c) + (mode == material::FailureMode::fibre ? 0 : 1)];
   }
-  /// Empty, or the first return mapping that did not converge.
-  const std::string& failure_message() const { return bad_return_; }
 
   /// One cell type's elements: their cells, connectivity, geometry.
   struct Group
@@ -153,29 +151,19 @@ public:
     /// (npc), then the weight w detJ: 3 npc + 1 doubles (affine: see above).
     std::vector<double> geom;
     BlockSchedule schedule;
-    std::int64_t gp_offset = 0; ///< its first point in the failure state
+    std::int64_t gp_offset = 0; ///< its first point in the material state
   };
   const std::vector<Group>& groups() const { return groups_; }
 
-  /// A section's failure model, precomputed for the kernel.
-  struct FailureData
-  {
-    bool enabled = false;
-    material::Hoffman3D h;          ///< material axes
-    material::Stiffness3D Cm{};     ///< material axes
-    double T[36] = {};              ///< engineering strain, global to material axes
-    double Pg[36] = {}, pg[6] = {}; ///< the criterion at sbar = 1 in global axes
-    double ft_fibre = 0, ft_matrix = 0, Gf_fibre = 0, Gf_matrix = 0;
-  };
-
 private:
   void build_failure(std::span<const double> x, const std::string& source);
+  /// Integration points of all groups.
+  std::size_t state_points() const;
 
   bool has_failure_ = false;
-  std::vector<FailureData> fdata_;
-  mutable FailureState state_;
-  std::vector<double> lc_; ///< per cell, fibre and matrix
-  mutable std::string bad_return_;
+  std::vector<material::PlyAxes3D> axes_; ///< per section
+  std::shared_ptr<const SolidLaw> law_;   ///< the sections' failure law
+  std::vector<double> lc_;                ///< per cell, fibre and matrix
   /// Per cell: its element stable step, NaN until computed (kept over
   /// rebuilds that leave the element's geometry unchanged).
   mutable std::vector<double> element_dt_;

@@ -12,19 +12,22 @@
 
 #include "element/block_schedule.h"
 #include "element/element_set.h"
-#include "element/failure_state.h"
+#include "element/material_state.h"
 #include "element/section.h"
 #include "material/elastic_material.h"
-#include "material/hoffman.h"
+#include "material/law.h"
 #include "mesh/crack_former.h"
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
 namespace fdem::element
 {
+
+class PlaneStressLaw;
 
 class Tri3PlaneStress final : public ElementSet
 {
@@ -50,36 +53,45 @@ public:
   const BlockSchedule& schedule() const { return schedule_; }
   double volume(std::int32_t e) const { return geom_[5 * e + 4]; }
 
+  /// One point per element: material::FailureMode, the inelastic strain
+  /// [11, 22, 12] in ply axes and the law's history (material/law.h).
+  MaterialState initial_state() const override;
+
   /// f += f_int(u) (nonlinear in u, see above). Must be called by every thread of an enclosing
   /// OpenMP parallel region (or outside any, then serially). With `energy`, each thread adds its
   /// share of the strain energy 1/2 u.K.u to energy_slot[omp_get_thread_num()].
-  /// With a failure model the stress update advances the elements' failure state (call it once
-  /// per step) and each thread adds the energy it dissipates to dissipation_slot[thread].
-  void add_internal_forces(std::span<const double> u, std::span<double> f, bool energy,
-                           std::span<double> energy_slot, std::span<double> dissipation_slot = {},
+  /// With a failure law the stress update advances the material state (call it once per step)
+  /// and each thread adds the energy it dissipates to dissipation_slot[thread].
+  void add_internal_forces(MaterialState& state, std::span<const double> u, std::span<double> f,
+                           bool energy, std::span<double> energy_slot,
+                           std::span<double> dissipation_slot = {},
                            std::span<double> release_slot = {}) const override;
 
   /// True when some section has a failure model.
   bool has_failure() const { return has_failure_; }
-  const FailureState& failure_state() const { return state_; }
+  /// The name of the failure law (material/law.h), null without one.
+  const char* law_name() const;
   /// Band width l_c of element e for a mode (see SectionFailure), mm.
   double band_width(std::int32_t e,
                     material::FailureMode mode = material::FailureMode::matrix) const
   {
     return lc_[2 * e + (mode == material::FailureMode::fibre ? 0 : 1)];
   }
-  /// Empty, or the message of the first return mapping that did not
-  /// converge (element, stress) since the last call to clear_failure_message().
-  const std::string& failure_message() const { return bad_return_; }
-  /// After a topology change: element e takes the failure state of element
-  /// parent[e] of the set `old` (-1: a fresh state).
-  void inherit_failure_state(const FailureState& old, std::span<const std::int32_t> parent);
+  /// After a topology change: element e of st (this set's initial_state())
+  /// takes the state of element parent[e] of old (-1: a fresh state), with
+  /// the law's history made right for its own band width.
+  void inherit_failure_state(MaterialState& st, const MaterialState& old,
+                             std::span<const std::int32_t> parent) const;
+  /// Per cell, as Solid3D::cell_failure: the softening fraction (1 once
+  /// failed), failed (0, 1, 2) and the mode.
+  void cell_failure(const MaterialState& st, std::span<double> softening, std::span<double> failed,
+                    std::span<double> mode) const;
 
   /// A failed element whose crack has opened (mesh/crack_former.h) becomes
-  /// elastic again, stress-free at that instant: about its plastic strain
+  /// elastic again, stress-free at that instant: about its inelastic strain
   /// (small strain) or about its configuration at that instant (finite
-  /// strain, see FailureState::crack_slot). The crack now carries the opening.
-  void set_cracked(std::int32_t e, std::span<const double> u);
+  /// strain, see MaterialState::crack_slot). The crack now carries the opening.
+  void set_cracked(MaterialState& st, std::int32_t e, std::span<const double> u) const;
 
   /// Smallest det F = det(I + du/dX) over the elements, and where (cell may
   /// be null): an element is inverted when it is <= 0.
@@ -89,7 +101,7 @@ public:
                            double& lmax) const;
 
   /// Strain energy 1/2 sum V S:E (serial; for tests and output).
-  double strain_energy(std::span<const double> u) const override;
+  double strain_energy(const MaterialState& state, std::span<const double> u) const override;
 
   /// Lumped mass: each node gets rho V / 3 of every element around it.
   void add_lumped_mass(std::span<double> node_mass) const override;
@@ -100,7 +112,10 @@ public:
   StableStep stable_time_step(std::span<const double> x) const override;
 
   /// Green-Lagrange strain (tensor components xx, yy, xy) and Cauchy
-  /// stress (xx, yy, xy) per cell.
+  /// stress (xx, yy, xy) per cell, with the material state (a failure law).
+  void strain_stress(const MaterialState& st, std::span<const double> u, std::span<double> strain,
+                     std::span<double> stress) const;
+  /// The same for a set without a failure law.
   void strain_stress(std::span<const double> u, std::span<double> strain,
                      std::span<double> stress) const;
 
@@ -118,11 +133,10 @@ private:
   BlockSchedule schedule_;
   bool uniform_ = false; ///< every element has section 0 (kernel fast path)
   bool has_failure_ = false;
-  std::vector<double> lc_;         ///< band width per element and mode (fibre, matrix)
-  mutable FailureState state_;     ///< advanced by each force evaluation
-  mutable std::string bad_return_; ///< first non-converged return
-  std::vector<SectionFailureData> fdata_;
-  bool finite_ = true; ///< total Lagrangian kinematics (else small strain)
+  std::vector<double> lc_;                    ///< band width per element and mode (fibre, matrix)
+  std::vector<material::PlyAxes2D> axes_;     ///< per section
+  std::shared_ptr<const PlaneStressLaw> law_; ///< the sections' failure law
+  bool finite_ = true;                        ///< total Lagrangian kinematics (else small strain)
 };
 
 } // namespace fdem::element

@@ -27,6 +27,7 @@
 /// kappa_u = 2 G_f / (f_t l_c).
 
 #include "material/elastic_material.h"
+#include "material/law.h"
 
 #include <array>
 #include <cstdint>
@@ -76,13 +77,6 @@ inline double hoffman_phi(const HoffmanPlaneStress& h, const double s[3], double
       h.P11 * s[0] * s[0] + 2 * h.P12 * s[0] * s[1] + h.P22 * s[1] * s[1] + h.P66 * s[2] * s[2];
   return 0.5 * q + sbar * (h.p1 * s[0] + h.p2 * s[1]) - sbar * sbar;
 }
-
-enum class FailureMode : std::uint8_t
-{
-  none = 0,
-  fibre = 1,
-  matrix = 2
-};
 
 /// Which mode the stress s (on or beyond the initial surface) loads.
 FailureMode failure_mode(const HoffmanPlaneStress& h, const double s[3]);

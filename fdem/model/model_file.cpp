@@ -1,8 +1,8 @@
 #include "model/model_file.h"
 
 #include "core/error.h"
+#include "element/law_registry.h"
 #include "io/toml_reader.h"
-#include "material/hoffman.h"
 #include "material/material_library.h"
 #include "mesh/bodies.h"
 #include "mesh/gmsh_reader.h"
@@ -325,22 +325,25 @@ Model read_model(const std::filesystem::path& path)
         p.fail("body", "a body name must not be empty");
       if (auto f = p.optional_table("failure"))
       {
-        // Intra-ply failure: the Hoffman criterion with fracture-energy
-        // softening (paper section 6), from the material's strengths.
+        // Intra-ply failure: a law of the registry (element/law_registry.h),
+        // e.g. the Hoffman criterion with fracture-energy softening (paper
+        // section 6), from the material's strengths and the law's keys.
         const std::string fm = f->string("model");
-        if (fm != "hoffman")
-          f->fail("model", "must be 'hoffman' (the only intra-ply failure model)");
+        const element::LawEntry* law = element::find_law(fm);
+        if (!law)
+          f->fail("model",
+                  fmt::format("must be {} (the intra-ply failure laws)", element::law_names()));
         auto& sf = s.failure;
         sf.enabled = true;
+        sf.law = fm;
         sf.strengths = it->second.strength;
-        if (const auto why = material::hoffman_problem(sf.strengths); !why.empty())
-          f->fail_table(fmt::format("material '{}': {}", mname, why));
         sf.angle_deg = angle;
         sf.Qm = material::plane_stress_stiffness(it->second);
         sf.Cm = material::stiffness_3d(it->second);
         sf.E1 = it->second.E1, sf.E2 = it->second.E2, sf.G12 = it->second.G12;
-        sf.Gf_fibre = material::read_fracture_energy(*f, "fracture_energy_fibre");
-        sf.Gf_matrix = material::read_fracture_energy(*f, "fracture_energy_matrix");
+        law->read(*f, sf);
+        if (const auto why = law->problem(sf); !why.empty())
+          f->fail_table(fmt::format("material '{}': {}", mname, why));
         const std::string bw = f->string("band_width", "across_crack");
         if (gd == 2 && bw != "across_crack" && bw != "sqrt_area")
           f->fail("band_width", "must be 'across_crack' (the element's width across the crack) "

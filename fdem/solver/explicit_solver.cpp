@@ -186,6 +186,7 @@ void ExplicitSolver::rebuild_mesh_data()
   else
     solids_.build(x_, cells_, cell_offsets_, cell_types_, section_, model_.sections,
                   model_.mesh.source, model_.finite_strain);
+  material_ = active_->initial_state();
   const std::size_t nn = x_.size() / dim_;
   std::vector<double> m(nn, 0.0);
   active_->add_lumped_mass(m);
@@ -357,7 +358,7 @@ void ExplicitSolver::step(double t_stop)
 #pragma omp parallel num_threads(threads_) if (threads_ > 1)
   {
     // Internal forces and the strain energy at u_n (per-thread slots).
-    active_->add_internal_forces(u_, f_, true, s_strain, s_plastic, s_release);
+    active_->add_internal_forces(material_, u_, f_, true, s_strain, s_plastic, s_release);
 
 #pragma omp single
     {
@@ -518,14 +519,14 @@ void ExplicitSolver::split_cell_at_centroid(std::int32_t c)
   section_.insert(section_.end(), {s, s});
   body_.insert(body_.end(), {body_[c], body_[c]});
   node_body_.push_back(body_[c]);
-  const auto old_state = elements_.failure_state();
+  const auto old_state = material_;
   rebuild_mesh_data();
   {
     // The three children keep the parent's failure state.
     std::vector<std::int32_t> parent(section_.size());
     std::iota(parent.begin(), parent.end(), 0);
     parent[parent.size() - 2] = parent[parent.size() - 1] = c;
-    elements_.inherit_failure_state(old_state, parent);
+    elements_.inherit_failure_state(material_, old_state, parent);
   }
   choose_dt();
   double ke_after = 0;
@@ -546,8 +547,8 @@ double ExplicitSolver::nodal_kinetic_energy() const
 
 void ExplicitSolver::form_cracks()
 {
-  const auto plan = dim_ == 3 ? topology_.plan(solids_, section_, mesh_version_)
-                              : topology_.plan(elements_, section_, u_, mesh_version_);
+  const auto plan = dim_ == 3 ? topology_.plan(solids_, material_, section_, mesh_version_)
+                              : topology_.plan(elements_, material_, section_, u_, mesh_version_);
   if (!plan.empty())
     form_cracks(plan);
 }
@@ -567,16 +568,10 @@ void ExplicitSolver::form_cracks(const CrackPlan& plan)
 {
   const double ke_before = nodal_kinetic_energy();
   // The failure state of the old cells, for the new ones to inherit.
-  element::FailureState old_2d;
-  element::Solid3D::FailureState old_3d;
+  const element::MaterialState old_state = material_;
   std::vector<std::int64_t> old_first;
   if (dim_ == 3)
-  {
-    old_3d = solids_.failure_state();
     old_first = solids_.first_points();
-  }
-  else
-    old_2d = elements_.failure_state();
   const auto change = topology_.change(mesh_ref(), plan, mesh_version_);
   if (!change)
     return; // every request deferred: the mesh is unchanged
@@ -585,26 +580,26 @@ void ExplicitSolver::form_cracks(const CrackPlan& plan)
   if (dim_ == 3)
   {
     if (change->num_old_cells == static_cast<std::int32_t>(change->cell_parent.size()))
-      solids_.inherit_failure_state(old_3d);
+      solids_.inherit_failure_state(material_, old_state);
     else
-      solids_.inherit_failure_state(old_3d, old_first, change->cell_parent);
+      solids_.inherit_failure_state(material_, old_state, old_first, change->cell_parent);
     std::vector<double> soft(section_.size()), fail(soft.size()), mode(soft.size());
-    solids_.cell_failure(soft, fail, mode);
+    solids_.cell_failure(material_, soft, fail, mode);
     failed.assign(fail.begin(), fail.end());
   }
   else
   {
-    elements_.inherit_failure_state(old_2d, change->cell_parent);
+    elements_.inherit_failure_state(material_, old_state, change->cell_parent);
     if (elements_.has_failure())
-      failed = elements_.failure_state().failed;
+      failed = material_.failed;
   }
   // A failed cell whose crack is open becomes elastic again, stress-free
   // at this instant: the crack carries the opening.
   for (const std::int32_t c : topology_.opened(mesh_ref(), *change, failed))
     if (dim_ == 3)
-      solids_.set_cracked(c);
+      solids_.set_cracked(material_, c);
     else
-      elements_.set_cracked(c, u_);
+      elements_.set_cracked(material_, c, u_);
   const double ke_after = nodal_kinetic_energy();
   energy_.topology += ke_before - ke_after;
   energy_.dissipated += ke_before - ke_after;
@@ -771,9 +766,9 @@ void ExplicitSolver::renumber_for_locality()
     n = nn_of[n];
   contact_.renumber_nodes(nn_of);
   bonds_.renumber_nodes(nn_of);
-  const auto old_state = elements_.failure_state();
+  const auto old_state = material_;
   rebuild_mesh_data();
-  elements_.inherit_failure_state(old_state, order);
+  elements_.inherit_failure_state(material_, old_state, order);
   if (!bonds_.empty())
   {
     contact_.set_excluded_nodes(bonds_.bonded_nodes());
@@ -806,7 +801,7 @@ std::size_t ExplicitSolver::memory_bytes() const
          contact3_.memory_bytes() + b(body_) + b(node_body_) + b(x_) + b(cells_) + b(section_) +
          b(u_) + b(v_) + b(a_) + b(f_) + b(mass_) + b(minv_) + b(load_prev_) + b(react_prev_) +
          b(slots_) + b(cell_offsets_) + b(cell_types_) + active_->memory_bytes() +
-         topology_.memory_bytes();
+         topology_.memory_bytes() + material_.memory_bytes();
 }
 
 } // namespace fdem::solver

@@ -101,6 +101,8 @@ public:
   /// The 2D triangles (empty in 3D) and the 3D solids (empty in 2D).
   const element::Tri3PlaneStress& elements() const { return elements_; }
   const element::Solid3D& solids() const { return solids_; }
+  /// The material history of the element set (material/law.h).
+  const element::MaterialState& material_state() const { return material_; }
   const contact::PenaltyContact2D& contact() const { return contact_; }
   const contact::PenaltyContact3D& contact_3d() const { return contact3_; }
   /// The counters of the contact in use (2D or 3D).
@@ -117,7 +119,7 @@ public:
   {
     if (!topology_failure_.empty())
       return topology_failure_;
-    return dim_ == 3 ? solids_.failure_message() : elements_.failure_message();
+    return material_.message;
   }
   /// Body of every node.
   std::span<const std::int32_t> node_body() const { return node_body_; }
@@ -235,6 +237,7 @@ private:
   element::Tri3PlaneStress elements_;
   element::Solid3D solids_;
   const element::ElementSet* active_ = &elements_;
+  element::MaterialState material_; ///< advanced by active_'s force evaluation
   element::StableStep stable_;
   int mesh_version_ = 0;
   std::vector<model::DofConstraint> constraints_;

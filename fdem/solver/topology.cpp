@@ -94,12 +94,11 @@ void Topology::defer(std::vector<std::int32_t> cells, int mesh_version)
   deferred_version_ = mesh_version;
 }
 
-CrackPlan Topology::plan(const element::Tri3PlaneStress& elements,
+CrackPlan Topology::plan(const element::Tri3PlaneStress& elements, const element::MaterialState& st,
                          std::span<const std::int32_t> section, std::span<const double> u,
                          int mesh_version)
 {
   CrackPlan plan;
-  const auto& st = elements.failure_state();
   if (st.failed.empty())
     return plan;
   const auto nc = static_cast<std::int32_t>(section.size());
@@ -132,7 +131,7 @@ CrackPlan Topology::plan(const element::Tri3PlaneStress& elements,
     double th = f.angle_deg * std::numbers::pi / 180;
     if (st.mode[c] == static_cast<std::uint8_t>(material::FailureMode::fibre))
     {
-      const double* ep = &st.eps_p[3 * static_cast<std::size_t>(c)];
+      const double* ep = st.strain_of(static_cast<std::size_t>(c));
       th += 0.5 * std::atan2(ep[2], ep[0] - ep[1]) + 0.5 * std::numbers::pi;
     }
     (f.crack == mesh::CrackMethod::split ? plan.split : plan.separate)
@@ -145,14 +144,14 @@ CrackPlan Topology::plan(const element::Tri3PlaneStress& elements,
   return plan;
 }
 
-CrackPlan Topology::plan(const element::Solid3D& solids, std::span<const std::int32_t> section,
-                         int mesh_version)
+CrackPlan Topology::plan(const element::Solid3D& solids, const element::MaterialState& st,
+                         std::span<const std::int32_t> section, int mesh_version)
 {
   CrackPlan plan;
   if (!solids.has_failure())
     return plan;
   {
-    const auto& f = solids.failure_state().failed;
+    const auto& f = st.failed;
     if (std::find(f.begin(), f.end(), std::uint8_t{1}) == f.end())
       return plan;
   }
@@ -164,8 +163,7 @@ CrackPlan Topology::plan(const element::Solid3D& solids, std::span<const std::in
   auto& mode = cell_scratch_[2];
   for (auto* v : {&soft, &failed, &mode})
     v->resize(nc);
-  solids.cell_failure(soft, failed, mode);
-  const auto& st = solids.failure_state();
+  solids.cell_failure(st, soft, failed, mode);
   auto& requests = method_3d_ == mesh::CrackMethod::split ? plan.split : plan.separate;
   for (const auto& grp : solids.groups())
     for (std::size_t e = 0; e < grp.cell.size(); ++e)
@@ -185,8 +183,7 @@ CrackPlan Topology::plan(const element::Solid3D& solids, std::span<const std::in
         double ep[3] = {0, 0, 0};
         for (int q = 0; q < grp.ngp; ++q)
         {
-          const double* p =
-              &st.eps_p[6 * (static_cast<std::size_t>(grp.gp_offset) + e * grp.ngp + q)];
+          const double* p = st.strain_of(static_cast<std::size_t>(grp.gp_offset) + e * grp.ngp + q);
           ep[0] += p[0], ep[1] += p[1], ep[2] += p[3];
         }
         th += 0.5 * std::atan2(ep[2], ep[0] - ep[1]) + 0.5 * std::numbers::pi;

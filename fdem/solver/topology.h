@@ -22,6 +22,7 @@
 /// lie in, carried over by step 3 unchanged (see docs/design.md, "Topology
 /// changes").
 
+#include "element/material_state.h"
 #include "mesh/crack_former.h"
 #include "mesh/crack_former_3d.h"
 #include "mesh/mesh.h"
@@ -103,11 +104,12 @@ public:
   /// when there is nothing new: no failed cell without a crack, or the same
   /// all-deferred cells as at the last attempt on an unchanged mesh
   /// (mesh_version).
-  CrackPlan plan(const element::Tri3PlaneStress& elements, std::span<const std::int32_t> section,
-                 std::span<const double> u, int mesh_version);
-  /// The same for the 3D solids (one crack method per model).
-  CrackPlan plan(const element::Solid3D& solids, std::span<const std::int32_t> section,
+  CrackPlan plan(const element::Tri3PlaneStress& elements, const element::MaterialState& st,
+                 std::span<const std::int32_t> section, std::span<const double> u,
                  int mesh_version);
+  /// The same for the 3D solids (one crack method per model).
+  CrackPlan plan(const element::Solid3D& solids, const element::MaterialState& st,
+                 std::span<const std::int32_t> section, int mesh_version);
 
   /// Form the planned cracks: the mesh arrays change and the crack state
   /// follows. Returns what moved, or nothing when every request was

@@ -26,7 +26,7 @@ inline void dump_cracks(const solver::ExplicitSolver& s, const std::string& name
   const auto u = s.displacement();
   const auto cells = s.cells();
   const auto flags = s.crack_edges();
-  const auto& st = s.elements().failure_state();
+  const auto& st = s.material_state();
   std::fprintf(f, "%d %zu\n", s.num_nodes(), cells.size() / 3);
   for (std::int32_t n = 0; n < s.num_nodes(); ++n)
     std::fprintf(f, "%.17g %.17g %.17g %.17g\n", x[2 * n], x[2 * n + 1], u[2 * n], u[2 * n + 1]);

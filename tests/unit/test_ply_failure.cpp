@@ -4,6 +4,7 @@
 #include "core/error.h"
 #include "element/solid3d.h"
 #include "element/tri3_plane_stress.h"
+#include "material/hoffman_law.h"
 #include "mesh/gmsh_reader.h"
 #include "mesh/mesh.h"
 #include "solver/explicit_solver.h"
@@ -88,8 +89,9 @@ TEST(PlyFailure, ElasticBelowYieldEqualsElasticSection)
     const auto u = linear_field(mesh, 1e-4, -2e-4, 3e-4, 2e-4);
     std::vector<double> fa(u.size(), 0.0), fb(u.size(), 0.0);
     double ea = 0, eb = 0, d = 0;
-    a.add_internal_forces(u, fa, true, std::span<double>(&ea, 1));
-    b.add_internal_forces(u, fb, true, std::span<double>(&eb, 1), std::span<double>(&d, 1));
+    element::MaterialState sta = a.initial_state(), stb = b.initial_state();
+    a.add_internal_forces(sta, u, fa, true, std::span<double>(&ea, 1));
+    b.add_internal_forces(stb, u, fb, true, std::span<double>(&eb, 1), std::span<double>(&d, 1));
     double scale = 0;
     for (double v : fa)
       scale = std::max(scale, std::abs(v));
@@ -99,7 +101,7 @@ TEST(PlyFailure, ElasticBelowYieldEqualsElasticSection)
     EXPECT_EQ(d, 0.0);
     std::vector<double> eps(3 * mesh.num_cells()), siga(eps.size()), sigb(eps.size());
     a.strain_stress(u, eps, siga);
-    b.strain_stress(u, eps, sigb);
+    b.strain_stress(stb, u, eps, sigb);
     for (std::size_t i = 0; i < siga.size(); ++i)
       EXPECT_NEAR(siga[i], sigb[i], 1e-10 * (1 + std::abs(siga[i])));
   }
@@ -120,6 +122,7 @@ TEST(PlyFailure, HomogeneousStretchFollowsTheMaterialPoint)
   std::vector<std::int32_t> sec(mesh.num_cells(), 0);
   el.build(mesh.x, mesh.cells, sec, secs, "test", false);
   ASSERT_TRUE(el.has_failure());
+  auto st = el.initial_state();
   const auto mat = test::t300();
   const auto Qm = material::plane_stress_stiffness(mat);
   const auto h = material::hoffman_plane_stress(t300_strengths());
@@ -140,7 +143,7 @@ TEST(PlyFailure, HomogeneousStretchFollowsTheMaterialPoint)
     const auto u = linear_field(mesh, exx, 0, 0, 0);
     std::vector<double> f(u.size(), 0.0);
     double energy = 0;
-    el.add_internal_forces(u, f, true, std::span<double>(&energy, 1), std::span<double>(&D, 1),
+    el.add_internal_forces(st, u, f, true, std::span<double>(&energy, 1), std::span<double>(&D, 1),
                            std::span<double>(&R, 1));
     // The point: ply axis 2 along x, so eps_22 = exx.
     const double e_mat[3] = {0, exx, 0};
@@ -158,12 +161,12 @@ TEST(PlyFailure, HomogeneousStretchFollowsTheMaterialPoint)
     D_point += r.dissipation;
     if (failed && !was_failed)
       R_point += std::max(0.0, psi - r.dissipation);
-    el.strain_stress(u, eps, sig);
+    el.strain_stress(st, u, eps, sig);
     for (std::int32_t e = 0; e < el.size(); ++e)
     {
       EXPECT_NEAR(sig[3 * e], s_point[1], 1e-9 * 66.5) << "step " << k << " element " << e;
       EXPECT_NEAR(sig[3 * e + 1], s_point[0], 1e-9 * 66.5);
-      EXPECT_EQ(el.failure_state().failed[e] != 0, failed);
+      EXPECT_EQ(st.failed[e] != 0, failed);
     }
   }
   std::printf("dissipated %.9f + released %.9f N mm, volume x point %.9f + %.9f, Gf/lc x "
@@ -174,7 +177,7 @@ TEST(PlyFailure, HomogeneousStretchFollowsTheMaterialPoint)
   EXPECT_NEAR(D, volume * D_point, 1e-12 * D);
   EXPECT_NEAR(R, volume * R_point, 1e-12 * D);
   EXPECT_NEAR(D, 2.0 / lc * volume, 1e-9 * D);
-  EXPECT_TRUE(el.failure_message().empty());
+  EXPECT_TRUE(st.message.empty());
 }
 
 // A band width above the snap-back limit is refused, naming the element,
@@ -241,7 +244,7 @@ TEST(PlyFailure, PulledStripDissipatesInTheAudit)
       s.step();
       audit.sample(s);
       failed = 0;
-      for (auto v : s.elements().failure_state().failed)
+      for (auto v : s.material_state().failed)
         failed += v;
     }
     for (int i = 0; i < 2000; ++i)
@@ -250,7 +253,7 @@ TEST(PlyFailure, PulledStripDissipatesInTheAudit)
       audit.sample(s);
     }
     failed = 0;
-    for (auto v : s.elements().failure_state().failed)
+    for (auto v : s.material_state().failed)
       failed += v;
     std::printf("t %.3e s: %ld failed elements, plastic %.4e N mm (Gf x width x t = %.4e), abrupt "
                 "release %.3e N mm, energy error max %.2e at %.3e s (end %.2e)\n",
@@ -295,7 +298,7 @@ Band failed_band(const solver::ExplicitSolver& s)
   const auto x = s.coordinates();
   const auto conn = s.elements().connectivity();
   for (std::int32_t e = 0; e < s.elements().size(); ++e)
-    if (s.elements().failure_state().failed[e])
+    if (s.material_state().failed[e])
     {
       double xc = 0, yc = 0;
       for (int k = 0; k < 3; ++k)
@@ -499,13 +502,13 @@ TEST(PlyFailure, ManySplitsConserveMassAndMomentum)
     {
       seed = seed * 1664525u + 1013904223u;
       const auto c = static_cast<std::int32_t>(seed % static_cast<unsigned>(s.elements().size()));
-      const double k_parent = s.elements().failure_state().kappa[c];
+      const double k_parent = s.material_state().history_of(c)[material::HoffmanLaw::kappa];
       s.split_cell_at_centroid(c);
       ++splits;
-      const auto& st = s.elements().failure_state();
+      const auto& st = s.material_state();
       const auto ne = s.elements().size();
-      EXPECT_EQ(st.kappa[ne - 1], k_parent);
-      EXPECT_EQ(st.kappa[ne - 2], k_parent);
+      EXPECT_EQ(st.history_of(ne - 1)[material::HoffmanLaw::kappa], k_parent);
+      EXPECT_EQ(st.history_of(ne - 2)[material::HoffmanLaw::kappa], k_parent);
       yielded_children += k_parent > 0;
     }
   }
@@ -513,8 +516,8 @@ TEST(PlyFailure, ManySplitsConserveMassAndMomentum)
   long failed = 0, yielded = 0;
   for (std::int32_t e = 0; e < s.elements().size(); ++e)
   {
-    failed += s.elements().failure_state().failed[e];
-    yielded += s.elements().failure_state().kappa[e] > 0;
+    failed += s.material_state().failed[e];
+    yielded += s.material_state().history_of(e)[material::HoffmanLaw::kappa] > 0;
   }
   const double pscale = mass0 * 2e4 * 2.0;
   std::printf("%d splits (%ld of yielded cells), %d elements, %ld yielded, %ld failed; mass %.3e "
@@ -624,6 +627,7 @@ TEST(PlyFailure, AbruptFailureBooksTheElasticEnergyItHeld)
     const std::vector<element::Section> secs = {ply_section(angle, true, 0.5)};
     std::vector<std::int32_t> sec(mesh.num_cells(), 0);
     el.build(mesh.x, mesh.cells, sec, secs, "test", false);
+    auto st = el.initial_state();
     // A strain across the fibres: first to 0.9 (or 1.02) of the strain at
     // yield, then in one call to 50 times it.
     const double ey = 66.5 / mat.E2;
@@ -637,27 +641,27 @@ TEST(PlyFailure, AbruptFailureBooksTheElasticEnergyItHeld)
     { return linear_field(mesh, e[0], 0.5 * e[2], 0.5 * e[2], e[1]); };
     double energy = 0, D1 = 0, R1 = 0;
     std::vector<double> f(mesh.x.size(), 0.0);
-    el.add_internal_forces(field(strain_at(softened_first ? 1.02 : 0.9)), f, true,
+    el.add_internal_forces(st, field(strain_at(softened_first ? 1.02 : 0.9)), f, true,
                            std::span<double>(&energy, 1), std::span<double>(&D1, 1),
                            std::span<double>(&R1, 1));
     EXPECT_EQ(R1, 0.0);
     EXPECT_EQ(D1 > 0, softened_first);
-    const auto old = el.failure_state();
+    const auto old = st;
     for (std::int32_t e = 0; e < el.size(); ++e)
       ASSERT_EQ(old.failed[e], 0);
     const auto e2 = strain_at(50.0);
     double D2 = 0, R2 = 0;
     std::fill(f.begin(), f.end(), 0.0);
-    el.add_internal_forces(field(e2), f, true, std::span<double>(&energy, 1),
+    el.add_internal_forces(st, field(e2), f, true, std::span<double>(&energy, 1),
                            std::span<double>(&D2, 1), std::span<double>(&R2, 1));
     double held = 0;
     for (std::int32_t e = 0; e < el.size(); ++e)
     {
-      ASSERT_EQ(el.failure_state().failed[e], 1) << "element " << e;
+      ASSERT_EQ(st.failed[e], 1) << "element " << e;
       double em[3];
       to_ply(e2.data(), em);
-      const double ee[3] = {em[0] - old.eps_p[3 * e], em[1] - old.eps_p[3 * e + 1],
-                            em[2] - old.eps_p[3 * e + 2]};
+      const double ee[3] = {em[0] - old.strain[3 * e], em[1] - old.strain[3 * e + 1],
+                            em[2] - old.strain[3 * e + 2]};
       double psi = 0;
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j)
@@ -685,7 +689,7 @@ TEST(PlyFailure, AbruptFailureBooksTheElasticEnergyItHeld)
     EXPECT_NEAR(D2 + R2, held, 1e-12 * held);
     // Failed: no more stress, no more energy booked.
     double D3 = 0, R3 = 0, e3 = 0;
-    el.add_internal_forces(field(strain_at(60.0)), f, true, std::span<double>(&e3, 1),
+    el.add_internal_forces(st, field(strain_at(60.0)), f, true, std::span<double>(&e3, 1),
                            std::span<double>(&D3, 1), std::span<double>(&R3, 1));
     EXPECT_EQ(D3, 0.0);
     EXPECT_EQ(R3, 0.0);
@@ -723,6 +727,7 @@ TEST(PlyFailure, AbruptFailureBooksTheElasticEnergyItHeld3D)
   element::Solid3D el;
   el.build(mesh.x, mesh.cells, mesh.offsets(), mesh.types(), sc, secs, "test", false);
   ASSERT_TRUE(el.has_failure());
+  auto st = el.initial_state();
   // A general strain (tensor components), scaled: first below yield, then
   // in one step to 1000 times the first.
   const double g[3][3] = {{2e-4, 1e-4, -0.5e-4}, {1e-4, 6e-4, 0.8e-4}, {-0.5e-4, 0.8e-4, 1e-4}};
@@ -737,14 +742,14 @@ TEST(PlyFailure, AbruptFailureBooksTheElasticEnergyItHeld3D)
   };
   std::vector<double> force(mesh.x.size(), 0.0);
   double energy = 0, D1 = 0, R1 = 0;
-  el.add_internal_forces(field(1.0), force, true, std::span<double>(&energy, 1),
+  el.add_internal_forces(st, field(1.0), force, true, std::span<double>(&energy, 1),
                          std::span<double>(&D1, 1), std::span<double>(&R1, 1));
   ASSERT_EQ(D1, 0.0) << "the first strain must be elastic";
   double D2 = 0, R2 = 0;
   const double k2 = 1000.0;
-  el.add_internal_forces(field(k2), force, true, std::span<double>(&energy, 1),
+  el.add_internal_forces(st, field(k2), force, true, std::span<double>(&energy, 1),
                          std::span<double>(&D2, 1), std::span<double>(&R2, 1));
-  for (const auto failed : el.failure_state().failed)
+  for (const auto failed : st.failed)
     ASSERT_EQ(failed, 1);
   // Voigt [xx, yy, zz, xy, yz, xz], engineering shear.
   const double e[6] = {k2 * g[0][0],     k2 * g[1][1],     k2 * g[2][2],

@@ -12,6 +12,12 @@
 #include <vector>
 
 using namespace fdem;
+
+namespace
+{
+/// The material state of the elastic element sets here (empty: no failure law).
+element::MaterialState no_state;
+} // namespace
 using mesh::CellType;
 
 namespace
@@ -109,7 +115,7 @@ TEST(Solid3D, PatchTestOnDistortedMeshesOfEveryType)
         for (int i = 0; i < 3; ++i)
           u[3 * n + i] = A[i][0] * x[3 * n] + A[i][1] * x[3 * n + 1] + A[i][2] * x[3 * n + 2];
       double e = 0;
-      s->elements.add_internal_forces(u, f, true, std::span(&e, 1), {});
+      s->elements.add_internal_forces(no_state, u, f, true, std::span(&e, 1), {});
       double fmax = 0, finner = 0;
       for (std::size_t n = 0; n < nd / 3; ++n)
         for (int i = 0; i < 3; ++i)
@@ -172,8 +178,8 @@ TEST(Solid3D, RigidRotationIsStressFree)
         u1[3 * n + i] = (i == 0 ? 1e-3 : 0.0) * x[3 * n];
       }
     double e = 0, e1 = 0;
-    s->elements.add_internal_forces(u, f, true, std::span(&e, 1), {});
-    s->elements.add_internal_forces(u1, f1, true, std::span(&e1, 1), {});
+    s->elements.add_internal_forces(no_state, u, f, true, std::span(&e, 1), {});
+    s->elements.add_internal_forces(no_state, u1, f1, true, std::span(&e1, 1), {});
     double fm = 0, f1m = 0;
     for (std::size_t i = 0; i < f.size(); ++i)
       fm = std::max(fm, std::abs(f[i])), f1m = std::max(f1m, std::abs(f1[i]));
@@ -321,7 +327,7 @@ TEST(Solid3D, SmallStrainForcesAreStiffnessTimesDisplacement)
       v = 1e-3 * (static_cast<double>(seed >> 8) / (1u << 24) - 0.5);
     }
     double e = 0;
-    s->elements.add_internal_forces(u, f, true, std::span(&e, 1), {});
+    s->elements.add_internal_forces(no_state, u, f, true, std::span(&e, 1), {});
     std::vector<double> k;
     std::vector<std::int32_t> nodes;
     for (std::int32_t c = 0; c < s->elements.size(); ++c)
@@ -383,8 +389,8 @@ TEST(Solid3D, AffineWedgeKernelAgreesWithTheGeneralOne)
         v = 2e-2 * (static_cast<double>(seed >> 8) / (1u << 24) - 0.5);
       }
       double ea = 0, eb = 0;
-      a.add_internal_forces(u, fa, true, std::span(&ea, 1), {});
-      b.add_internal_forces(u, fb, true, std::span(&eb, 1), {});
+      a.add_internal_forces(no_state, u, fa, true, std::span(&ea, 1), {});
+      b.add_internal_forces(no_state, u, fb, true, std::span(&eb, 1), {});
       double fm = 0, err = 0;
       for (std::size_t i = 0; i < u.size(); ++i)
         fm = std::max(fm, std::abs(fb[i])), err = std::max(err, std::abs(fa[i] - fb[i]));

@@ -15,6 +15,12 @@ using namespace fdem;
 
 namespace
 {
+/// The material state of the elastic element sets here (empty: no failure law).
+element::MaterialState no_state;
+} // namespace
+
+namespace
+{
 double max_abs(std::span<const double> v)
 {
   double m = 0;
@@ -106,7 +112,7 @@ TEST(PatchTest, UniformStrainIsExactOnIrregularMesh)
     ASSERT_NEAR(sig[3 * e + 2], sg[0][1], 1e-10 * smax);
   }
   double e_dummy = 0;
-  el.add_internal_forces(u, f, false, std::span<double>(&e_dummy, 1));
+  el.add_internal_forces(no_state, u, f, false, std::span<double>(&e_dummy, 1));
   const double fscale = max_abs(f);
   std::set<std::int32_t> boundary;
   for (const char* g : {"left", "right", "bottom", "top"})
@@ -200,7 +206,7 @@ TEST(StableStep, ElementBoundIsBelowTheMeshLimitAndTight)
         xe[i] = eps * x[i];
       std::fill(y.begin(), y.end(), 0.0);
       double e = 0;
-      el.add_internal_forces(xe, y, false, std::span<double>(&e, 1));
+      el.add_internal_forces(no_state, xe, y, false, std::span<double>(&e, 1));
       for (auto& yi : y)
         yi /= eps;
       double num = 0, den = 0;
@@ -388,7 +394,7 @@ TEST(Kinematics, RigidRotationIsStressFreeOnlyWithFiniteKinematics)
     std::vector<double> eps(3 * el.size()), sig(3 * el.size()), f(u.size(), 0.0);
     el.strain_stress(u, eps, sig);
     double e = 0;
-    el.add_internal_forces(u, f, false, std::span<double>(&e, 1));
+    el.add_internal_forces(no_state, u, f, false, std::span<double>(&e, 1));
     const double smax = max_abs(sig), fmax = max_abs(f);
     const double scale = model.sections[0].Q[0]; // MPa
     if (finite)

@@ -103,7 +103,7 @@ Result pull(double h)
   r.energy_error = audit.max();
   r.final_energy_error = s.energies().error();
   r.steps = s.step_count();
-  for (auto f : s.elements().failure_state().failed)
+  for (auto f : s.material_state().failed)
     r.failed += f;
   EXPECT_TRUE(s.material_failure().empty()) << s.material_failure();
   return r;

@@ -115,7 +115,7 @@ Result pull(double h, mesh::CrackMethod crack = mesh::CrackMethod::none)
   r.steps = s.step_count();
   const auto ncell = s.cell_section().size(); // cracks may add cells
   std::vector<double> soft(ncell), failed(ncell), mode(ncell);
-  s.solids().cell_failure(soft, failed, mode);
+  s.solids().cell_failure(s.material_state(), soft, failed, mode);
   for (double f : failed)
     r.failed += f > 0 ? 1 : 0;
   r.fragments = s.fragments();
