@@ -13,6 +13,7 @@ add_library(fdem
   io/toml_reader.cpp
   io/xdmf_writer.cpp
   material/elastic_material.cpp
+  material/hashin.cpp
   material/hoffman.cpp
   material/hoffman_law.cpp
   material/material_library.cpp

@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 #include "element/law_set.h"
+#include "material/hashin.h"
 #include "material/hoffman_law.h"
 
 #include <fmt/format.h>
@@ -25,6 +26,7 @@ template <class Law> LawEntry law_entry()
 /// The laws: one line each.
 const LawEntry laws[] = {
     law_entry<material::HoffmanLaw>(),
+    law_entry<material::HashinLaw>(),
 };
 } // namespace
 

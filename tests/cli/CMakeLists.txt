@@ -241,6 +241,41 @@ fdem_cli_test(failure_ok 0 "done: [0-9]+ steps in .*final energy error"
               ARGS run ${D}/failure_ok.toml --out ${FDEM_CLI_OUT}/failure_ok --threads 1)
 fdem_cli_output_test(failure_ok_outputs cli_failure_ok ${FDEM_CLI_OUT}/failure_ok completed
                      ENERGY_ERROR 4e-3) # measured 1.4e-3
+# Intra-ply failure with the Hashin law (issue 15): a 2D strip split by
+# its cracks and a 3D strip of wedges separated along them, through the
+# CLI; the files and the energy audit (check_outputs.py) and what failed,
+# how much it dissipated per unit crack area and the fragments
+# (check_ply_failure.py) are checked. A crack through the 2 mm x 1 mm strip
+# dissipates at least G A = 4 N mm; measured 2.15 G A in 2D (8 cracks: the
+# strip breaks in 3 pieces) and 1.14 G A in 3D; upper limits 3.5 and 1.45.
+fdem_cli_test(hashin_2d 0 "done: [0-9]+ steps in .*final energy error"
+              CLEAN ${FDEM_CLI_OUT}/hashin_2d FIXTURE cli_hashin_2d
+              ARGS run ${D}/hashin_2d.toml --out ${FDEM_CLI_OUT}/hashin_2d --threads 1)
+fdem_cli_output_test(hashin_2d_outputs cli_hashin_2d ${FDEM_CLI_OUT}/hashin_2d completed
+                     ENERGY_ERROR 7e-3) # measured 2.3e-3
+fdem_cli_test(hashin_3d 0 "done: [0-9]+ steps in .*final energy error"
+              CLEAN ${FDEM_CLI_OUT}/hashin_3d FIXTURE cli_hashin_3d
+              ARGS run ${D}/hashin_3d.toml --out ${FDEM_CLI_OUT}/hashin_3d --threads 1)
+fdem_cli_output_test(hashin_3d_outputs cli_hashin_3d ${FDEM_CLI_OUT}/hashin_3d completed DIM 3
+                     ENERGY_ERROR 3e-3) # measured 1.0e-3
+if(_fdem_py_ok EQUAL 0)
+  foreach(dim 2d 3d)
+    if(dim STREQUAL "2d")
+      set(upper 3.5)
+    else()
+      set(upper 1.45)
+    endif()
+    add_test(NAME cli.hashin_${dim}_failure
+             COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_ply_failure.py
+                     ${FDEM_CLI_OUT}/hashin_${dim} --crack-area 2 --fracture-energy 2
+                     --dissipation 1 ${upper} --fragments 2 --mode matrix)
+    set_tests_properties(cli.hashin_${dim}_failure PROPERTIES LABELS cli TIMEOUT 60
+                         FIXTURES_REQUIRED cli_hashin_${dim})
+  endforeach()
+endif()
+fdem_cli_test(hashin_bad_alpha 2
+              "hashin_bad_alpha[.]toml:[0-9]+:[0-9]+: parts.0.[.]failure[.]alpha = 2: must lie in .0, 1.: the weight of the shear in the fibre tension criterion"
+              ARGS check ${D}/hashin_bad_alpha.toml)
 fdem_cli_test(failure_no_strength 2
               "failure_no_strength[.]toml:[0-9]+:[0-9]+: parts.0.[.]failure: material 'aluminium': strength Xt = 0 must be positive"
               ARGS check ${D}/failure_no_strength.toml)
@@ -248,7 +283,7 @@ fdem_cli_test(failure_zero_energy 2
               "failure_zero_energy[.]toml:[0-9]+:[0-9]+: parts.0.[.]failure[.]fracture_energy_matrix = 0: must be positive"
               ARGS check ${D}/failure_zero_energy.toml)
 fdem_cli_test(failure_unknown_model 2
-              "failure_unknown_model[.]toml:[0-9]+:[0-9]+: parts.0.[.]failure[.]model = 'tsai-wu': must be 'hoffman'"
+              "failure_unknown_model[.]toml:[0-9]+:[0-9]+: parts.0.[.]failure[.]model = 'tsai-wu': must be 'hoffman' or 'hashin' [(]the intra-ply failure laws[)]"
               ARGS check ${D}/failure_unknown_model.toml)
 fdem_cli_test(failure_nonconvex 2
               "failure_nonconvex[.]toml:[0-9]+:[0-9]+: parts.0.[.]failure: material 'weird': the Hoffman surface is not convex and closed: its quadratic part has the eigenvalue -0[.]0388"
