@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <vector>
 
 namespace fdem::element
 {
@@ -58,8 +59,17 @@ public:
   /// Exact element bound of the lumped-mass central-difference limit.
   virtual StableStep stable_time_step(std::span<const double> x) const = 0;
   /// Strain energy at u with the material state (serial; for tests and
-  /// output; the state does not advance).
-  virtual double strain_energy(const MaterialState& state, std::span<const double> u) const = 0;
+  /// output): the energy of add_internal_forces outside a parallel region
+  /// (its omp for runs serially on thread 0), on a copy of the state, which
+  /// must not advance.
+  double strain_energy(const MaterialState& state, std::span<const double> u) const
+  {
+    std::vector<double> f(u.size(), 0.0);
+    double e = 0;
+    MaterialState copy = state;
+    add_internal_forces(copy, u, f, true, std::span<double>(&e, 1), {}, {});
+    return e;
+  }
   /// Smallest det F over the elements, and where (cell may be null).
   virtual double min_jacobian(std::span<const double> u, std::int32_t* cell = nullptr) const = 0;
   virtual std::size_t memory_bytes() const = 0;

@@ -12,6 +12,13 @@
 namespace fdem::element
 {
 
+void clear_cell_failure(std::span<double> softening, std::span<double> failed,
+                        std::span<double> mode)
+{
+  for (auto* v : {&softening, &failed, &mode})
+    std::fill(v->begin(), v->end(), 0.0);
+}
+
 void ply_direction(const SectionFailure& f, double& c, double& s)
 {
   const double a = f.angle_deg * std::numbers::pi / 180;

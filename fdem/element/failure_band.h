@@ -13,6 +13,11 @@
 namespace fdem::element
 {
 
+/// Zeros the per-cell failure outputs of cell_failure (softening, failed,
+/// mode).
+void clear_cell_failure(std::span<double> softening, std::span<double> failed,
+                        std::span<double> mode);
+
 /// cos and sin of the section's ply angle (the fibre direction in the xy
 /// plane).
 void ply_direction(const SectionFailure& f, double& c, double& s);

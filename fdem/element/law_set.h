@@ -23,20 +23,16 @@
 namespace fdem::element
 {
 
-/// One law's sections of a 2D element set.
-class PlaneStressLaw
+/// What every law of an element set offers besides its kernels.
+class FailureLaw
 {
 public:
-  virtual ~PlaneStressLaw() = default;
+  virtual ~FailureLaw() = default;
   virtual const char* name() const = 0;
   /// The law's doubles per point (MaterialState::nhistory).
   virtual int history() const = 0;
-  /// L::Data per section, for tri3::LawContext.
+  /// L::Data per section, for the kernels' law context.
   virtual const void* data() const = 0;
-  using Kernel = double (*)(std::int32_t, std::int32_t, const std::int32_t*, const double*,
-                            const std::int32_t*, const double*, const double*, double*,
-                            const tri3::LawContext&, LawTally&);
-  virtual Kernel kernel(bool energy, bool finite) const = 0;
   /// out[p] = the softening fraction of point p (section section[p]).
   virtual void softening(const MaterialState& st, std::span<const std::int32_t> section,
                          std::span<double> out) const = 0;
@@ -47,73 +43,71 @@ public:
                         std::span<const double> lc) const = 0;
 };
 
-/// One law's sections of a 3D element set.
-class SolidLaw
+/// One law's sections of a 2D element set.
+class PlaneStressLaw : public FailureLaw
 {
 public:
-  virtual ~SolidLaw() = default;
-  virtual const char* name() const = 0;
-  virtual int history() const = 0;
-  virtual const void* data() const = 0;
+  using Kernel = double (*)(std::int32_t, std::int32_t, const std::int32_t*, const double*,
+                            const std::int32_t*, const double*, const double*, double*,
+                            const tri3::LawContext&, LawTally&);
+  virtual Kernel kernel(bool energy, bool finite) const = 0;
+};
+
+/// One law's sections of a 3D element set.
+class SolidLaw : public FailureLaw
+{
+public:
   using Kernel = double (*)(std::int32_t, std::int32_t, const std::int32_t*, const double*,
                             const std::int32_t*, const double*, const double*, double*,
                             const solid::LawContext*, LawTally*);
   virtual Kernel kernel(mesh::CellType type, bool finite, bool energy) const = 0;
-  virtual void softening(const MaterialState& st, std::span<const std::int32_t> section,
-                         std::span<double> out) const = 0;
-  virtual void rebanded(MaterialState& st, std::span<const std::int64_t> points,
-                        std::span<const std::int32_t> section,
-                        std::span<const double> lc) const = 0;
 };
 
-namespace detail
+/// The FailureLaw part of law Law's dimension L (its PlaneStress or Solid)
+/// over the interface Base.
+template <class Law, class L, class Base> class LawOf : public Base
 {
-/// The per-section data of law L (a PlaneStress or Solid of a law) for the
-/// sections with a failure model (the others default).
-template <class L, class Axes>
-std::vector<typename L::Data> section_data(std::span<const Section> sections,
-                                           std::span<const Axes> axes)
-{
-  std::vector<typename L::Data> data(sections.size());
-  for (std::size_t k = 0; k < sections.size(); ++k)
-    if (axes[k].enabled)
-      data[k] = L::make(sections[k].failure, axes[k]);
-  return data;
-}
-
-template <class L, class Data>
-void softening_of(const std::vector<Data>& data, const MaterialState& st,
-                  std::span<const std::int32_t> section, std::span<double> out)
-{
-  for (std::size_t p = 0; p < out.size(); ++p)
-    out[p] = L::softening(data[section[p]], st.history_of(p));
-}
-
-template <class L, class Data>
-void rebanded_of(const std::vector<Data>& data, MaterialState& st,
-                 std::span<const std::int64_t> points, std::span<const std::int32_t> section,
-                 std::span<const double> lc)
-{
-  for (std::size_t i = 0; i < points.size(); ++i)
-  {
-    const auto p = static_cast<std::size_t>(points[i]);
-    L::rebanded(data[section[i]], &lc[2 * i], st.mode[p], st.history_of(p));
-  }
-}
-} // namespace detail
-
-template <class Law> class PlaneStressLawOf final : public PlaneStressLaw
-{
-  using L = typename Law::PlaneStress;
-
 public:
-  PlaneStressLawOf(std::span<const Section> sections, std::span<const material::PlyAxes2D> axes)
-      : data_(detail::section_data<L>(sections, axes))
+  template <class Axes>
+  LawOf(std::span<const Section> sections, std::span<const Axes> axes) : data_(sections.size())
   {
+    // The per-section data for the sections with a failure model (the
+    // others default).
+    for (std::size_t k = 0; k < sections.size(); ++k)
+      if (axes[k].enabled)
+        data_[k] = L::make(sections[k].failure, axes[k]);
   }
   const char* name() const override { return Law::name; }
   int history() const override { return L::history; }
   const void* data() const override { return data_.data(); }
+  void softening(const MaterialState& st, std::span<const std::int32_t> section,
+                 std::span<double> out) const override
+  {
+    for (std::size_t p = 0; p < out.size(); ++p)
+      out[p] = L::softening(data_[section[p]], st.history_of(p));
+  }
+  void rebanded(MaterialState& st, std::span<const std::int64_t> points,
+                std::span<const std::int32_t> section, std::span<const double> lc) const override
+  {
+    for (std::size_t i = 0; i < points.size(); ++i)
+    {
+      const auto p = static_cast<std::size_t>(points[i]);
+      L::rebanded(data_[section[i]], &lc[2 * i], st.mode[p], st.history_of(p));
+    }
+  }
+
+private:
+  std::vector<typename L::Data> data_;
+};
+
+template <class Law>
+class PlaneStressLawOf final : public LawOf<Law, typename Law::PlaneStress, PlaneStressLaw>
+{
+  using L = typename Law::PlaneStress;
+  using Kernel = PlaneStressLaw::Kernel;
+
+public:
+  using LawOf<Law, L, PlaneStressLaw>::LawOf;
   Kernel kernel(bool energy, bool finite) const override
   {
     static constexpr Kernel k[4] = {
@@ -121,24 +115,12 @@ public:
         tri3::law_forces<L, true, false>, tri3::law_forces<L, true, true>};
     return k[(energy ? 2 : 0) + (finite ? 1 : 0)];
   }
-  void softening(const MaterialState& st, std::span<const std::int32_t> section,
-                 std::span<double> out) const override
-  {
-    detail::softening_of<L>(data_, st, section, out);
-  }
-  void rebanded(MaterialState& st, std::span<const std::int64_t> points,
-                std::span<const std::int32_t> section, std::span<const double> lc) const override
-  {
-    detail::rebanded_of<L>(data_, st, points, section, lc);
-  }
-
-private:
-  std::vector<typename L::Data> data_;
 };
 
-template <class Law> class SolidLawOf final : public SolidLaw
+template <class Law> class SolidLawOf final : public LawOf<Law, typename Law::Solid, SolidLaw>
 {
   using L = typename Law::Solid;
+  using Kernel = SolidLaw::Kernel;
   template <int NPC, int NGP> static Kernel pick(bool finite, bool energy)
   {
     if (finite)
@@ -149,13 +131,7 @@ template <class Law> class SolidLawOf final : public SolidLaw
   }
 
 public:
-  SolidLawOf(std::span<const Section> sections, std::span<const material::PlyAxes3D> axes)
-      : data_(detail::section_data<L>(sections, axes))
-  {
-  }
-  const char* name() const override { return Law::name; }
-  int history() const override { return L::history; }
-  const void* data() const override { return data_.data(); }
+  using LawOf<Law, L, SolidLaw>::LawOf;
   Kernel kernel(mesh::CellType type, bool finite, bool energy) const override
   {
     switch (type)
@@ -168,19 +144,6 @@ public:
       return pick<8, 8>(finite, energy);
     }
   }
-  void softening(const MaterialState& st, std::span<const std::int32_t> section,
-                 std::span<double> out) const override
-  {
-    detail::softening_of<L>(data_, st, section, out);
-  }
-  void rebanded(MaterialState& st, std::span<const std::int64_t> points,
-                std::span<const std::int32_t> section, std::span<const double> lc) const override
-  {
-    detail::rebanded_of<L>(data_, st, points, section, lc);
-  }
-
-private:
-  std::vector<typename L::Data> data_;
 };
 
 } // namespace fdem::element

@@ -687,9 +687,7 @@ MaterialState Solid3D::initial_state() const
 void Solid3D::cell_failure(const MaterialState& st, std::span<double> softening,
                            std::span<double> failed, std::span<double> mode) const
 {
-  std::fill(softening.begin(), softening.end(), 0.0);
-  std::fill(failed.begin(), failed.end(), 0.0);
-  std::fill(mode.begin(), mode.end(), 0.0);
+  clear_cell_failure(softening, failed, mode);
   if (!has_failure_)
     return;
   std::vector<std::int32_t> section(st.points());
@@ -867,16 +865,6 @@ std::size_t Solid3D::state_points() const
   for (const auto& g : groups_)
     points += g.cell.size() * static_cast<std::size_t>(g.ngp);
   return points;
-}
-
-double Solid3D::strain_energy(const MaterialState& state, std::span<const double> u) const
-{
-  std::vector<double> f(u.size(), 0.0);
-  double e = 0;
-  // The material state must not advance: evaluate on a copy.
-  MaterialState copy = state;
-  add_internal_forces(copy, u, f, true, std::span<double>(&e, 1), {});
-  return e;
 }
 
 void Solid3D::add_lumped_mass(std::span<double> node_mass) const

@@ -86,7 +86,6 @@ public:
   /// (a symmetric 12, 18 or 24 square eigenproblem): the global limit is at
   /// least the smallest of these.
   StableStep stable_time_step(std::span<const double> x) const override;
-  double strain_energy(const MaterialState& state, std::span<const double> u) const override;
   double min_jacobian(std::span<const double> u, std::int32_t* cell = nullptr) const override;
   /// Green-Lagrange (finite) or small strain, tensor components xx, yy, zz,
   /// xy, yz, xz, and the Cauchy stress in the same order, per cell (the

@@ -91,28 +91,24 @@ inline void add_point_forces(const double P[3][3], const double* g, double (&fe)
       fe[i][a] += P[i][0] * g[a] + P[i][1] * g[NPC + a] + P[i][2] * g[2 * NPC + a];
 }
 
-/// out = M v, M row-major 6 x 6 (ply-axes rotations and stiffnesses).
+/// out = M v, M row-major 6 x 6 (ply-axes rotations and stiffnesses), or
+/// with Transposed M^T v (a stress from the ply axes back to global axes by
+/// T^T).
+template <bool Transposed = false>
 inline void mul6(const double* __restrict M, const double* __restrict v, double* __restrict out)
 {
   for (int i = 0; i < 6; ++i)
   {
     double t = 0;
     for (int j = 0; j < 6; ++j)
-      t += M[6 * i + j] * v[j];
+      t += (Transposed ? M[6 * j + i] : M[6 * i + j]) * v[j];
     out[i] = t;
   }
 }
 
-/// out = M^T v (a stress from the ply axes back to global axes by T^T).
 inline void mul6t(const double* __restrict M, const double* __restrict v, double* __restrict out)
 {
-  for (int i = 0; i < 6; ++i)
-  {
-    double t = 0;
-    for (int j = 0; j < 6; ++j)
-      t += M[6 * j + i] * v[j];
-    out[i] = t;
-  }
+  mul6<true>(M, v, out);
 }
 
 /// No failure law: the elastic kernel.

@@ -157,9 +157,7 @@ void Tri3PlaneStress::inherit_failure_state(MaterialState& st, const MaterialSta
 void Tri3PlaneStress::cell_failure(const MaterialState& st, std::span<double> softening,
                                    std::span<double> failed, std::span<double> mode) const
 {
-  std::fill(softening.begin(), softening.end(), 0.0);
-  std::fill(failed.begin(), failed.end(), 0.0);
-  std::fill(mode.begin(), mode.end(), 0.0);
+  clear_cell_failure(softening, failed, mode);
   if (!has_failure_)
     return;
   law_->softening(st, section_, softening);
@@ -273,18 +271,6 @@ void Tri3PlaneStress::add_internal_forces(MaterialState& state, std::span<const 
           tally.bad, law_title(law_->name()), tally.bad_stress[0], tally.bad_stress[1],
           tally.bad_stress[2]);
   }
-}
-
-double Tri3PlaneStress::strain_energy(const MaterialState& state, std::span<const double> u) const
-{
-  std::vector<double> f(u.size(), 0.0);
-  double e = 0;
-  std::span<double> slot(&e, 1);
-  // Outside a parallel region the omp for runs serially on thread 0. The
-  // material state must not advance: evaluate on a copy.
-  MaterialState copy = state;
-  add_internal_forces(copy, u, f, true, slot);
-  return e;
 }
 
 void Tri3PlaneStress::add_lumped_mass(std::span<double> node_mass) const

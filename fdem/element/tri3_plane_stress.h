@@ -100,9 +100,6 @@ public:
   void principal_stretches(std::int32_t e, std::span<const double> u, double& lmin,
                            double& lmax) const;
 
-  /// Strain energy 1/2 sum V S:E (serial; for tests and output).
-  double strain_energy(const MaterialState& state, std::span<const double> u) const override;
-
   /// Lumped mass: each node gets rho V / 3 of every element around it.
   void add_lumped_mass(std::span<double> node_mass) const override;
 

@@ -64,6 +64,7 @@ template <int N> void set_stiffness(HashinLaw::Data<N>& d, const double* C)
 }
 } // namespace
 
+template <>
 HashinLaw::PlaneStress::Data HashinLaw::PlaneStress::make(const element::SectionFailure& sf,
                                                           const PlyAxes2D& ax)
 {
@@ -76,6 +77,7 @@ HashinLaw::PlaneStress::Data HashinLaw::PlaneStress::make(const element::Section
   return d;
 }
 
+template <>
 HashinLaw::Solid::Data HashinLaw::Solid::make(const element::SectionFailure& sf,
                                               const PlyAxes3D& ax)
 {

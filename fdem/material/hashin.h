@@ -104,14 +104,15 @@ struct HashinLaw
   template <int N> static bool may_onset(const Data<N>& d, const double* s_global);
   static double softening(const double* h);
 
-  struct PlaneStress
+  /// The law in N stress components with the ply axes Axes (material/law.h).
+  template <int N, class Axes> struct Dim
   {
-    using Data = HashinLaw::Data<3>;
-    static constexpr int history = modes_history + 3;
-    static Data make(const element::SectionFailure& sf, const PlyAxes2D& ax);
-    static bool may_onset(const Data& d, const double s[3]) { return HashinLaw::may_onset(d, s); }
-    static PointUpdate update(const Data& d, const PlyAxes2D&, const double lc[2],
-                              const double eps[3], PointState p, double sig[3])
+    using Data = HashinLaw::Data<N>;
+    static constexpr int history = modes_history + N;
+    static Data make(const element::SectionFailure& sf, const Axes& ax);
+    static bool may_onset(const Data& d, const double* s) { return HashinLaw::may_onset(d, s); }
+    static PointUpdate update(const Data& d, const Axes&, const double lc[2], const double* eps,
+                              PointState p, double* sig)
     {
       return HashinLaw::update(d, lc, eps, p, sig);
     }
@@ -119,22 +120,16 @@ struct HashinLaw
     /// The damage is kept (the band width enters the next steps).
     static void rebanded(const Data&, const double*, std::uint8_t, double*) {}
   };
-
-  struct Solid
-  {
-    using Data = HashinLaw::Data<6>;
-    static constexpr int history = modes_history + 6;
-    static Data make(const element::SectionFailure& sf, const PlyAxes3D& ax);
-    static bool may_onset(const Data& d, const double s[6]) { return HashinLaw::may_onset(d, s); }
-    static PointUpdate update(const Data& d, const PlyAxes3D&, const double lc[2],
-                              const double eps[6], PointState p, double sig[6])
-    {
-      return HashinLaw::update(d, lc, eps, p, sig);
-    }
-    static double softening(const Data&, const double* h) { return HashinLaw::softening(h); }
-    static void rebanded(const Data&, const double*, std::uint8_t, double*) {}
-  };
+  using PlaneStress = Dim<3, PlyAxes2D>;
+  using Solid = Dim<6, PlyAxes3D>;
 };
+
+template <>
+HashinLaw::PlaneStress::Data HashinLaw::PlaneStress::make(const element::SectionFailure& sf,
+                                                          const PlyAxes2D& ax);
+template <>
+HashinLaw::Solid::Data HashinLaw::Solid::make(const element::SectionFailure& sf,
+                                              const PlyAxes3D& ax);
 
 // ---------------------------------------------------------------------------
 // Implementation (inline: the element kernels call it at every point).
@@ -153,8 +148,25 @@ template <int N> inline Components components(const double* s)
   else
     return {s[0], s[1], s[2], s[3], s[4], s[5]};
 }
-/// The number of normal components and the index of the 12 shear.
+/// The number of normal components.
 template <int N> constexpr int normals = N == 3 ? 2 : 3;
+/// out = M v, M row-major N x N.
+template <int N> inline void mul(const double* M, const double* v, double* out)
+{
+  for (int i = 0; i < N; ++i)
+  {
+    double t = 0;
+    for (int j = 0; j < N; ++j)
+      t += M[N * i + j] * v[j];
+    out[i] = t;
+  }
+}
+/// The active fibre and matrix modes of a stress: by their signs.
+template <int N> inline void active_modes(const double* s, int& fibre, int& matrix)
+{
+  fibre = s[0] >= 0 ? 0 : 1;
+  matrix = (normals<N> == 3 ? s[1] + s[2] : s[1]) >= 0 ? 2 : 3;
+}
 } // namespace hashin_detail
 
 template <int N> inline double HashinLaw::index(const Data<N>& d, Mode m, const double* s)
@@ -244,15 +256,10 @@ inline PointUpdate HashinLaw::update(const Data<N>& d, const double lc[2], const
   double* h = p.history;
   // The active modes: by the signs of the undamaged stress.
   double s0[N];
-  for (int i = 0; i < N; ++i)
-  {
-    double t = 0;
-    for (int j = 0; j < N; ++j)
-      t += d.C0[N * i + j] * eps[j];
-    s0[i] = t;
-  }
-  const Mode mf = s0[0] >= 0 ? fibre_tension : fibre_compression;
-  const Mode mm = (NN == 3 ? s0[1] + s0[2] : s0[1]) >= 0 ? matrix_tension : matrix_compression;
+  hashin_detail::mul<N>(d.C0, eps, s0);
+  int af = 0, am = 0;
+  hashin_detail::active_modes<N>(s0, af, am);
+  const Mode mf = static_cast<Mode>(af), mm = static_cast<Mode>(am);
   const Mode active[2] = {mf, mm};
   // The stress for damages dm[4] (all zero: the undamaged s0 itself).
   auto stress = [&](const double* dm, double* out)
@@ -395,29 +402,20 @@ inline PointUpdate HashinLaw::update(const Data<N>& d, const double lc[2], const
   u.dissipation = diss;
   // The inelastic strain eps - C0^-1 sigma.
   const bool virgin = dn[0] == 0 && dn[1] == 0 && dn[2] == 0 && dn[3] == 0;
+  double elastic[N];
+  hashin_detail::mul<N>(d.S0, sig, elastic);
   for (int i = 0; i < N; ++i)
-  {
-    double t = 0;
-    for (int j = 0; j < N; ++j)
-      t += d.S0[N * i + j] * sig[j];
-    p.strain[i] = virgin ? 0.0 : eps[i] - t;
-  }
+    p.strain[i] = virgin ? 0.0 : eps[i] - elastic[i];
   return u;
 }
 
 template <int N> inline bool HashinLaw::may_onset(const Data<N>& d, const double* sg)
 {
   double s[N];
-  for (int i = 0; i < N; ++i)
-  {
-    double t = 0;
-    for (int j = 0; j < N; ++j)
-      t += d.R[N * i + j] * sg[j];
-    s[i] = t;
-  }
-  constexpr int NN = hashin_detail::normals<N>;
-  const Mode mf = s[0] >= 0 ? fibre_tension : fibre_compression;
-  const Mode mm = (NN == 3 ? s[1] + s[2] : s[1]) >= 0 ? matrix_tension : matrix_compression;
+  hashin_detail::mul<N>(d.R, sg, s);
+  int af = 0, am = 0;
+  hashin_detail::active_modes<N>(s, af, am);
+  const Mode mf = static_cast<Mode>(af), mm = static_cast<Mode>(am);
   return index<N>(d, mf, s) >= 1 || index<N>(d, mm, s) >= 1;
 }
 
