@@ -4,6 +4,7 @@ add_library(fdem
   driver/cfc_filter.cpp
   driver/interface_report.cpp
   driver/run.cpp
+  driver/run_output.cpp
   element/block_schedule.cpp
   element/solid3d.cpp
   element/tri3_plane_stress.cpp
