@@ -10,6 +10,7 @@
 #include "material/elastic_material.h"
 #include "material/material_library.h"
 #include "material_point.h"
+#include "screen_problem.h"
 
 #include <Eigen/Dense>
 #include <dolfinx/common/log.h>
@@ -519,6 +520,42 @@ TEST(ScreenMarking, ThresholdAndMargin)
   EXPECT_EQ(top->index, 0);
   EXPECT_LT(std::hypot(top->where[0] - 20.0, top->where[1] - 20.0), 4.0)
       << top->where[0] << ", " << top->where[1];
+}
+
+// The coupling stage marks a solved screen again with another threshold:
+// each marking equals that of a fresh run at its threshold (the region
+// parts replaced, not appended; the marker and the summary follow).
+TEST(ScreenMarking, MarkAgainWithAnotherThreshold)
+{
+  const Case c = case_from("remark", plate_marking_case(1.0, 2.0));
+  RunOptions o;
+  o.verbose = false;
+  ScreenProblem p(MPI_COMM_WORLD, c, o);
+  p.solve();
+  p.mark();
+  const double peak = std::max(p.result().peak_hoffman, p.result().peak_chang_springer);
+  ASSERT_GT(peak, 0.1);
+  const auto fresh_hi = run(case_from("remark_hi", plate_marking_case(0.5 * peak, 2.0)));
+  const auto fresh_lo = run(case_from("remark_lo", plate_marking_case(0.2 * peak, 2.0)));
+  ASSERT_LT(fresh_hi.cells_marked, fresh_lo.cells_marked); // the two markings differ
+  for (const auto* fresh : {&fresh_lo, &fresh_hi, &fresh_lo})
+  {
+    p.mark(fresh == &fresh_hi ? 0.5 * peak : 0.2 * peak);
+    const ScreenResult& r = p.result();
+    EXPECT_EQ(r.cells_marked, fresh->cells_marked);
+    EXPECT_EQ(r.marked_volume, fresh->marked_volume);
+    ASSERT_EQ(r.plies.size(), fresh->plies.size());
+    ASSERT_EQ(r.interfaces.size(), fresh->interfaces.size());
+    for (std::size_t j = 0; j < r.plies.size(); ++j)
+    {
+      EXPECT_EQ(r.plies[j].seeds, fresh->plies[j].seeds) << j;
+      EXPECT_EQ(r.plies[j].cells.size(), fresh->plies[j].cells.size()) << j;
+    }
+    for (std::size_t k = 0; k < r.interfaces.size(); ++k)
+      EXPECT_EQ(r.interfaces[k].marked, fresh->interfaces[k].marked) << k;
+    EXPECT_EQ(r.summary.substr(r.summary.find("With threshold")),
+              fresh->summary.substr(fresh->summary.find("With threshold")));
+  }
 }
 
 namespace
