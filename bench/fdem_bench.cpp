@@ -9,7 +9,6 @@
 /// medians (or single runs) of this invocation. See docs/performance.md.
 
 #include "contact/penalty_contact.h"
-#include "contact/penalty_contact_3d.h"
 #include "element/block_schedule.h"
 #include "element/tri3_plane_stress.h"
 #include "material/elastic_material.h"
@@ -1336,10 +1335,11 @@ void BM_contact(benchmark::State& state)
   for (std::size_t c = 0; c < body.size(); ++c)
     for (int j = 0; j < 3; ++j)
       node_body[cells[3 * c + j]] = body[c];
-  const auto boundary = mesh::extract_boundary(cells, nn);
-  std::vector<double> thickness(boundary.segment_cell.size(), 1.0);
-  contact::PenaltyContact2D contact;
-  contact.build(boundary, node_body, thickness, x, 2, {{1e5, 1e5, 0.3}}, {-1, 0, 0, -1});
+  const std::vector<double> thickness(body.size(), 1.0);
+  const auto surface = mesh::extract_surface(2, cells, {}, {}, thickness, nn);
+  const auto& boundary = surface.segments;
+  contact::PenaltyContact contact;
+  contact.build(surface, node_body, x, 2, {{1e5, 1e5, 0.3}}, {-1, 0, 0, -1});
   std::vector<double> u(x.size(), 0.0), f(x.size(), 0.0), shift(x.size(), 0.0);
   // Press the squares of body 1 slightly into their neighbours so that the
   // narrow phase has active pairs (0.06 > the 0.05 gap, along x).
@@ -1429,9 +1429,10 @@ void BM_contact_3d(benchmark::State& state)
     for (int j = 0; j < 8; ++j)
       node_body[cells[8 * c + j]] = body[c];
   const std::vector<mesh::CellType> types(nc, mesh::CellType::hexahedron8);
-  const auto faces = mesh::extract_boundary_faces(cells, offsets, types, nn);
-  contact::PenaltyContact3D contact;
-  contact.build(faces, node_body, x, 2, {{1e5, 1e5, 0.3}}, {-1, 0, 0, -1});
+  const auto surface = mesh::extract_surface(3, cells, offsets, types, {}, nn);
+  const auto& faces = surface.faces;
+  contact::PenaltyContact contact;
+  contact.build(surface, node_body, x, 2, {{1e5, 1e5, 0.3}}, {-1, 0, 0, -1});
   std::vector<double> u(x.size(), 0.0), f(x.size(), 0.0);
   for (std::int32_t n = 0; n < nn; ++n)
     if (node_body[n] == 1)

@@ -24,7 +24,6 @@ add_library(fdem
   mesh/crack_former.cpp
   mesh/crack_former_3d.cpp
   contact/penalty_contact.cpp
-  contact/penalty_contact_3d.cpp
   contact/cohesive_law.cpp
   contact/bonded_interface.cpp
   contact/bonded_interface_3d.cpp

@@ -1,537 +1,528 @@
 #include "contact/penalty_contact.h"
 
+#include "contact/contact_geometry.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <unordered_map>
+#include <stdexcept>
 
 namespace fdem::contact
 {
 
-void PenaltyContact2D::build(const mesh::Boundary& boundary,
-                             std::span<const std::int32_t> node_body,
-                             std::span<const double> segment_thickness, std::span<const double> x0,
-                             int num_bodies, std::vector<ContactLaw> laws,
-                             std::vector<std::int32_t> pair_law, std::span<const double> u)
+using detail::FacetTraits;
+
+void PenaltyContact::build(const mesh::Surface& surface, std::span<const std::int32_t> node_body,
+                           std::span<const double> x0, int num_bodies, std::vector<ContactLaw> laws,
+                           std::vector<std::int32_t> pair_law, std::span<const double> u)
 {
+  if (surface.dim != 2 && surface.dim != 3)
+    throw std::invalid_argument("PenaltyContact::build: a surface of dimension 2 or 3");
   laws_ = std::move(laws);
   pair_law_ = std::move(pair_law);
   num_bodies_ = num_bodies;
-  // The contacts in force before a rebuild during the run, by mesh nodes:
-  // they go on with their history on the segment that still joins the same
-  // two nodes (else a contact would need a new crossing to start again).
+  if (surface.dim == 3)
+    build_dim<3>(surface, node_body, x0, u);
+  else
+    build_dim<2>(surface, node_body, x0, u);
+}
+
+template <int D>
+void PenaltyContact::build_dim(const mesh::Surface& surface,
+                               std::span<const std::int32_t> node_body, std::span<const double> x0,
+                               std::span<const double> u)
+{
+  using T = FacetTraits<D>;
+  constexpr int P = T::nodes, S = T::tau_size;
+  // The contacts in force before a rebuild during the run, by mesh node and
+  // the sorted nodes of their facet: they go on with their history on the
+  // facet with the same nodes (else a contact would need a new crossing to
+  // start again).
   struct Carried
   {
-    std::int32_t node, a, b;
-    double xi, tau;
+    std::int32_t node;
+    std::array<std::int32_t, P> facet;
+    std::array<double, S> tau;
+  };
+  auto key_of = [](const std::int32_t* n)
+  {
+    std::array<std::int32_t, P> k;
+    std::copy(n, n + P, k.begin());
+    std::sort(k.begin(), k.end());
+    return k;
   };
   std::vector<Carried> carried;
-  if (!u.empty())
-    for (std::size_t k = 0; k < cand_node_.size(); ++k)
-      if (cand_active_[k])
-        carried.push_back({node_[cand_node_[k]], seg_[2 * cand_seg_[k]], seg_[2 * cand_seg_[k] + 1],
-                           cand_xi_[k], cand_tau_[k]});
-  std::vector<std::uint8_t> takes_part(num_bodies, 0);
-  for (int a = 0; a < num_bodies; ++a)
-    for (int b = 0; b < num_bodies; ++b)
-      if (pair_law_[a * num_bodies + b] >= 0)
+  if (!u.empty() && dim_ == D)
+    for (std::size_t i = 0; i < contact_facet_.size(); ++i)
+      if (const std::int32_t t = contact_facet_[i]; t >= 0)
+      {
+        Carried c{node_[i], key_of(&facet_[P * static_cast<std::size_t>(t)]), {}};
+        std::copy_n(&contact_tau_[S * i], S, c.tau.begin());
+        carried.push_back(c);
+      }
+  dim_ = D;
+  std::vector<std::uint8_t> takes_part(num_bodies_, 0);
+  for (int a = 0; a < num_bodies_; ++a)
+    for (int b = 0; b < num_bodies_; ++b)
+      if (pair_law_[a * num_bodies_ + b] >= 0)
         takes_part[a] = takes_part[b] = 1;
 
-  seg_.clear();
-  seg_body_.clear();
-  std::vector<double> seg_t;
-  for (std::int32_t s = 0; s < boundary.num_segments(); ++s)
-  {
-    const std::int32_t a = boundary.segments[2 * s], b = boundary.segments[2 * s + 1];
-    if (!takes_part[node_body[a]])
-      continue;
-    seg_.insert(seg_.end(), {a, b});
-    seg_body_.push_back(node_body[a]);
-    seg_t.push_back(segment_thickness[s]);
-  }
-  const auto ns = static_cast<std::int32_t>(seg_body_.size());
-  node_ = seg_;
+  auto fl = T::facets(surface, node_body, x0, takes_part);
+  facet_ = std::move(fl.nodes);
+  facet_body_ = std::move(fl.body);
+  const auto nf = static_cast<std::int32_t>(facet_body_.size());
+  node_ = facet_;
   std::sort(node_.begin(), node_.end());
   node_.erase(std::unique(node_.begin(), node_.end()), node_.end());
   const auto nb = static_cast<std::int32_t>(node_.size());
-  node_body_.resize(nb);
-  node_area_.assign(nb, 0.0);
-  node_law_alpha_.assign(nb, 0.0);
-  node_seg_off_.assign(nb + 1, 0);
   auto index_of = [&](std::int32_t n)
   {
     return static_cast<std::int32_t>(std::lower_bound(node_.begin(), node_.end(), n) -
                                      node_.begin());
   };
-  max_seg_ = 0;
-  double sum_len = 0;
-  for (std::int32_t s = 0; s < ns; ++s)
-  {
-    const std::int32_t a = seg_[2 * s], b = seg_[2 * s + 1];
-    const double len = std::hypot(x0[2 * b] - x0[2 * a], x0[2 * b + 1] - x0[2 * a + 1]);
-    max_seg_ = std::max(max_seg_, len);
-    sum_len += len;
-    for (auto n : {a, b})
-    {
-      const auto i = index_of(n);
-      node_area_[i] += 0.5 * len * seg_t[s];
-      ++node_seg_off_[i + 1];
-    }
-  }
-  std::partial_sum(node_seg_off_.begin(), node_seg_off_.end(), node_seg_off_.begin());
-  node_seg_.resize(node_seg_off_.back());
-  std::vector<std::int32_t> fill(node_seg_off_.begin(), node_seg_off_.end() - 1);
-  for (std::int32_t s = 0; s < ns; ++s)
-    for (auto n : {seg_[2 * s], seg_[2 * s + 1]})
-      node_seg_[fill[index_of(n)]++] = s;
+  node_body_.resize(nb);
+  node_area_.assign(nb, 0.0);
+  node_law_alpha_.assign(nb, 0.0);
+  for (std::size_t k = 0; k < fl.share_node.size(); ++k)
+    node_area_[index_of(fl.share_node[k])] += fl.share_area[k];
+  facet_bidx_.resize(facet_.size());
+  for (std::size_t e = 0; e < facet_.size(); ++e)
+    facet_bidx_[e] = index_of(facet_[e]);
   for (std::int32_t i = 0; i < nb; ++i)
   {
     node_body_[i] = node_body[node_[i]];
-    for (int b = 0; b < num_bodies; ++b)
+    for (int b = 0; b < num_bodies_; ++b)
     {
-      const std::int32_t l = pair_law_[node_body_[i] * num_bodies + b];
+      const std::int32_t l = pair_law_[node_body_[i] * num_bodies_ + b];
       if (l >= 0)
         node_law_alpha_[i] =
             std::max({node_law_alpha_[i], laws_[l].normal_penalty, laws_[l].tangential_penalty});
     }
   }
-  seg_bidx_.resize(seg_.size());
-  for (std::size_t e = 0; e < seg_.size(); ++e)
-    seg_bidx_[e] = index_of(seg_[e]);
   // The positions of the previous step: the current ones during a run
   // (the crossing test compares with them), the reference ones at the start.
-  x_prev_.resize(2 * static_cast<std::size_t>(nb));
+  x_prev_.resize(D * static_cast<std::size_t>(nb));
   for (std::int32_t j = 0; j < nb; ++j)
-    for (int d = 0; d < 2; ++d)
-      x_prev_[2 * j + d] = x0[2 * node_[j] + d] + (u.empty() ? 0.0 : u[2 * node_[j] + d]);
+    for (int d = 0; d < D; ++d)
+      x_prev_[D * j + d] = x0[D * node_[j] + d] + (u.empty() ? 0.0 : u[D * node_[j] + d]);
   first_call_ = u.empty();
-  // The skin: half the mean segment length. The list stays valid while no
-  // boundary node has moved more than skin / 2 since it was built.
-  skin_ = ns > 0 ? 0.5 * sum_len / ns : 0;
+  // The skin: half the mean edge length of the facets. The list stays valid
+  // while no boundary node has moved more than skin / 2 since it was built.
+  double sum_edge = 0;
+  for (std::int32_t t = 0; t < nf; ++t)
+    for (int j = 0; j < T::edges; ++j)
+      sum_edge += T::edge_length(x0, facet_[P * t + j], facet_[P * t + (j + 1) % P]);
+  skin_ = nf > 0 ? 0.5 * sum_edge / (T::edges * static_cast<double>(nf)) : 0;
   cand_node_.clear();
-  cand_seg_.clear();
-  cand_xi_.clear();
-  cand_tau_.clear();
-  cand_active_.clear();
+  cand_facet_.clear();
+  contact_facet_.assign(nb, -1);
+  contact_tau_.assign(S * static_cast<std::size_t>(nb), 0.0);
   if (!carried.empty())
   {
-    // As if they were the previous Verlet list: the first rebuild takes
-    // over their history (pairs sorted by boundary node, then segment).
-    std::unordered_map<std::uint64_t, std::int32_t> seg_of;
-    for (std::int32_t e = 0; e < ns; ++e)
-      seg_of[(std::uint64_t(std::uint32_t(seg_[2 * e])) << 32) | std::uint32_t(seg_[2 * e + 1])] =
-          e;
-    std::vector<std::array<double, 4>> pairs; // node index, segment, xi, tau
+    std::vector<std::pair<std::array<std::int32_t, P>, std::int32_t>> facet_of(nf);
+    for (std::int32_t t = 0; t < nf; ++t)
+      facet_of[t] = {key_of(&facet_[P * static_cast<std::size_t>(t)]), t};
+    std::sort(facet_of.begin(), facet_of.end());
     for (const auto& c : carried)
     {
-      const auto it = seg_of.find((std::uint64_t(std::uint32_t(c.a)) << 32) | std::uint32_t(c.b));
+      const auto it =
+          std::lower_bound(facet_of.begin(), facet_of.end(), std::pair{c.facet, std::int32_t{-1}});
       const auto jt = std::lower_bound(node_.begin(), node_.end(), c.node);
-      if (it == seg_of.end() || jt == node_.end() || *jt != c.node)
+      if (it == facet_of.end() || it->first != c.facet || jt == node_.end() || *jt != c.node)
         continue;
-      pairs.push_back({double(jt - node_.begin()), double(it->second), c.xi, c.tau});
-    }
-    std::sort(pairs.begin(), pairs.end());
-    for (const auto& q : pairs)
-    {
-      cand_node_.push_back(static_cast<std::int32_t>(q[0]));
-      cand_seg_.push_back(static_cast<std::int32_t>(q[1]));
-      cand_xi_.push_back(q[2]);
-      cand_tau_.push_back(q[3]);
-      cand_active_.push_back(1);
+      const auto i = static_cast<std::size_t>(jt - node_.begin());
+      contact_facet_[i] = it->second;
+      std::copy(c.tau.begin(), c.tau.end(), &contact_tau_[S * i]);
     }
   }
   built_ = false;
 }
 
-void PenaltyContact2D::renumber_nodes(std::span<const std::int32_t> new_node)
+void PenaltyContact::renumber_nodes(std::span<const std::int32_t> new_node)
 {
   for (auto& n : node_)
     n = new_node[n];
-  for (auto& n : seg_)
+  for (auto& n : facet_)
     n = new_node[n];
 }
 
-namespace
+template <int D> void PenaltyContact::rebuild(std::span<const double> x0, std::span<const double> u)
 {
-/// Spread the low 32 bits of v over the even bits of the result.
-inline std::uint64_t spread_bits(std::uint64_t v)
-{
-  v &= 0xFFFFFFFFULL;
-  v = (v | (v << 16)) & 0x0000FFFF0000FFFFULL;
-  v = (v | (v << 8)) & 0x00FF00FF00FF00FFULL;
-  v = (v | (v << 4)) & 0x0F0F0F0F0F0F0F0FULL;
-  v = (v | (v << 2)) & 0x3333333333333333ULL;
-  v = (v | (v << 1)) & 0x5555555555555555ULL;
-  return v;
-}
-
-/// Bucket of grid cell (ix, iy), counted from the lower-left cell of the
-/// boundary's box: the Morton code modulo the table size. Neighbouring
-/// cells get neighbouring buckets (the boundary arrays are in Morton order
-/// too, so the table is walked nearly sequentially); cells far apart may
-/// share a bucket, which only adds candidates that the distance test drops.
-inline std::uint64_t cell_hash(std::int64_t ix, std::int64_t iy, std::uint64_t mask)
-{
-  return (spread_bits(static_cast<std::uint64_t>(ix)) |
-          (spread_bits(static_cast<std::uint64_t>(iy)) << 1)) &
-         mask;
-}
-
-/// Squared distance from p to the segment ab.
-inline double point_segment_d2(double px, double py, double ax, double ay, double bx, double by)
-{
-  const double tx = bx - ax, ty = by - ay;
-  const double l2 = tx * tx + ty * ty;
-  double xi = l2 > 0 ? ((px - ax) * tx + (py - ay) * ty) / l2 : 0;
-  xi = std::clamp(xi, 0.0, 1.0);
-  const double dx = px - ax - xi * tx, dy = py - ay - xi * ty;
-  return dx * dx + dy * dy;
-}
-} // namespace
-
-void PenaltyContact2D::rebuild(std::span<const double> x0, std::span<const double> u)
-{
+  using T = FacetTraits<D>;
+  constexpr int P = T::nodes;
   ++stats_.rebuilds;
   const auto nb = static_cast<std::int32_t>(node_.size());
-  const auto ns = static_cast<std::int32_t>(seg_body_.size());
-  auto X = [&](std::int32_t n, int d) { return x0[2 * n + d] + u[2 * n + d]; };
-  x_build_.resize(2 * static_cast<std::size_t>(nb));
+  const auto nf = static_cast<std::int32_t>(facet_body_.size());
+  x_build_.resize(D * static_cast<std::size_t>(nb));
   for (std::int32_t i = 0; i < nb; ++i)
-    x_build_[2 * i] = X(node_[i], 0), x_build_[2 * i + 1] = X(node_[i], 1);
-
-  // Bin the segments' boxes (grown by the skin) on a grid of cells at least
-  // as large as a box, through a hashed table filled by counting sort: the
-  // cost is linear in the number of segments and nodes.
-  const double h = max_seg_ + 2 * skin_;
-  // Cell indices count from the box of the boundary (less one skin), so
-  // they are non-negative.
-  double x_min = 1e300, y_min = 1e300;
+    for (int d = 0; d < D; ++d)
+      x_build_[D * i + d] = x0[D * node_[i] + d] + u[D * node_[i] + d];
+  auto Xb = [&](std::int32_t bidx) { return &x_build_[D * static_cast<std::size_t>(bidx)]; };
+  // Each facet's box grown by the skin (2 D floats per facet, rounded
+  // outwards): the cheap test before the exact distance; and the largest
+  // extent of a box, for the grid.
+  box_.resize(2 * D * static_cast<std::size_t>(nf));
+  double ext = 0;
+  for (std::int32_t t = 0; t < nf; ++t)
+    for (int d = 0; d < D; ++d)
+    {
+      double a = 1e300, b = -1e300;
+      for (int j = 0; j < P; ++j)
+      {
+        const double v = Xb(facet_bidx_[P * t + j])[d];
+        a = std::min(a, v);
+        b = std::max(b, v);
+      }
+      ext = std::max(ext, b - a);
+      box_[2 * D * t + d] = std::nextafter(static_cast<float>(a - skin_), -1e30f);
+      box_[2 * D * t + D + d] = std::nextafter(static_cast<float>(b + skin_), 1e30f);
+    }
+  // Bin the boxes on a hashed grid of cells as large as the largest grown
+  // box (so that a box overlaps at most 2 cells along each axis), by a
+  // counting sort: the cost is linear in the number of facets and nodes.
+  // Cell indices count from the box of the boundary (less one skin and one
+  // cell), so they are non-negative.
+  const double h = ext + 2 * skin_;
+  double lo[D];
+  std::fill(lo, lo + D, 1e300);
   for (std::int32_t i = 0; i < nb; ++i)
-    x_min = std::min(x_min, x_build_[2 * i]), y_min = std::min(y_min, x_build_[2 * i + 1]);
-  x_min -= 2 * skin_ + h, y_min -= 2 * skin_ + h;
-  // About two buckets per segment: small enough to stay in cache, large
-  // enough that collisions rarely add candidates.
+    for (int d = 0; d < D; ++d)
+      lo[d] = std::min(lo[d], x_build_[D * i + d]);
+  for (double& v : lo)
+    v -= 2 * skin_ + h;
+  // About two buckets per boundary node: an occupied cell holds several
+  // nodes, so collisions are rare and only add candidates the box test drops.
   std::size_t table = 16;
-  while (table < 2 * static_cast<std::size_t>(ns))
+  while (table < 2 * static_cast<std::size_t>(nb))
     table *= 2;
   const std::uint64_t mask = table - 1;
-  keys_.clear();
-  auto& key_seg = scratch_seg_;
-  key_seg.clear();
-  for (std::int32_t s = 0; s < ns; ++s)
+  auto cell = [&](double v, int d)
+  { return static_cast<std::int64_t>(std::floor((v - lo[d]) / h)); };
+  // The cells a facet's box overlaps, from its stored (float) box: the
+  // same in both passes of the counting sort.
+  auto for_cells = [&](std::int32_t t, auto&& fn)
   {
-    const std::int32_t a = seg_[2 * s], b = seg_[2 * s + 1];
-    const double x_lo = std::min(X(a, 0), X(b, 0)) - skin_,
-                 x_hi = std::max(X(a, 0), X(b, 0)) + skin_;
-    const double y_lo = std::min(X(a, 1), X(b, 1)) - skin_,
-                 y_hi = std::max(X(a, 1), X(b, 1)) + skin_;
-    const auto ix0 = static_cast<std::int64_t>(std::floor((x_lo - x_min) / h));
-    const auto ix1 = static_cast<std::int64_t>(std::floor((x_hi - x_min) / h));
-    const auto iy0 = static_cast<std::int64_t>(std::floor((y_lo - y_min) / h));
-    const auto iy1 = static_cast<std::int64_t>(std::floor((y_hi - y_min) / h));
-    for (auto ix = ix0; ix <= ix1; ++ix)
-      for (auto iy = iy0; iy <= iy1; ++iy)
-      {
-        keys_.push_back(cell_hash(ix, iy, mask));
-        key_seg.push_back(s);
-      }
-  }
+    const float* bx = &box_[2 * D * static_cast<std::size_t>(t)];
+    std::int64_t r0[D], r1[D], c[D];
+    for (int d = 0; d < D; ++d)
+    {
+      r0[d] = cell(static_cast<double>(bx[d]), d);
+      r1[d] = cell(static_cast<double>(bx[D + d]), d);
+    }
+    std::copy(r0, r0 + D, c);
+    while (true)
+    {
+      fn(T::cell_hash(c, mask));
+      int d = D - 1;
+      while (d >= 0 && c[d] == r1[d])
+        c[d] = r0[d], --d;
+      if (d < 0)
+        break;
+      ++c[d];
+    }
+  };
   bucket_off_.assign(table + 1, 0);
-  for (auto k : keys_)
-    ++bucket_off_[k + 1];
+  for (std::int32_t t = 0; t < nf; ++t)
+    for_cells(t, [&](std::uint64_t k) { ++bucket_off_[k + 1]; });
   std::partial_sum(bucket_off_.begin(), bucket_off_.end(), bucket_off_.begin());
-  bucket_seg_.resize(keys_.size());
-  {
-    auto& fill = scratch_fill_;
-    fill.assign(bucket_off_.begin(), bucket_off_.end() - 1);
-    for (std::size_t e = 0; e < keys_.size(); ++e)
-      bucket_seg_[fill[keys_[e]]++] = key_seg[e];
-  }
+  bucket_facet_.resize(bucket_off_.back());
+  fill_.assign(bucket_off_.begin(), bucket_off_.end() - 1);
+  for (std::int32_t t = 0; t < nf; ++t)
+    for_cells(t, [&](std::uint64_t k) { bucket_facet_[fill_[k]++] = t; });
 
-  // Query every node's cell; keep pairs within the skin.
-  // The new list goes into scratch arrays that are swapped with the old one
-  // afterwards: no allocation once the capacities have grown.
-  auto& new_node = new_node_;
-  auto& new_seg = new_seg_;
-  auto& local = scratch_local_;
-  new_node.clear();
-  new_seg.clear();
+  // Query every node's cell; keep pairs within the skin. The new list goes
+  // into scratch arrays that are swapped with the old one afterwards: no
+  // allocation once the capacities have grown.
+  new_node_.clear();
+  new_facet_.clear();
   const double skin2 = skin_ * skin_;
   for (std::int32_t i = 0; i < nb; ++i)
   {
-    const double px = x_build_[2 * i], py = x_build_[2 * i + 1];
-    const auto key = cell_hash(static_cast<std::int64_t>(std::floor((px - x_min) / h)),
-                               static_cast<std::int64_t>(std::floor((py - y_min) / h)), mask);
-    local.clear();
+    const double* p = Xb(i);
+    std::int64_t c[D];
+    for (int d = 0; d < D; ++d)
+      c[d] = cell(p[d], d);
+    const auto key = T::cell_hash(c, mask);
+    local_.clear();
+    // The float boxes are rounded outwards (one ulp) and compared with the
+    // point in double: a coarse filter that never drops a pair within the skin.
     for (std::int32_t k = bucket_off_[key]; k < bucket_off_[key + 1]; ++k)
     {
-      const std::int32_t s = bucket_seg_[k];
-      if (pair_law_[node_body_[i] * num_bodies_ + seg_body_[s]] < 0)
+      const std::int32_t t = bucket_facet_[k];
+      const float* bx = &box_[2 * D * static_cast<std::size_t>(t)];
+      bool out = false;
+      for (int d = 0; d < D; ++d)
+        out = out || p[d] < static_cast<double>(bx[d]) || p[d] > static_cast<double>(bx[D + d]);
+      if (out)
         continue;
-      const std::int32_t a = seg_[2 * s], b = seg_[2 * s + 1];
-      if (a == node_[i] || b == node_[i])
+      if (pair_law_[node_body_[i] * num_bodies_ + facet_body_[t]] < 0)
         continue;
-      if (point_segment_d2(px, py, X(a, 0), X(a, 1), X(b, 0), X(b, 1)) > skin2)
+      const std::int32_t* bi = &facet_bidx_[P * static_cast<std::size_t>(t)];
+      if (std::find(bi, bi + P, i) != bi + P)
         continue;
-      local.push_back(s);
+      if (T::distance2(p, Xb(bi[0]), Xb(bi[1]), Xb(bi[P - 1])) > skin2)
+        continue;
+      local_.push_back(t);
     }
-    std::sort(local.begin(), local.end());
-    local.erase(std::unique(local.begin(), local.end()), local.end());
-    for (auto s : local)
+    std::sort(local_.begin(), local_.end());
+    local_.erase(std::unique(local_.begin(), local_.end()), local_.end());
+    for (auto t : local_)
     {
-      new_node.push_back(i);
-      new_seg.push_back(s);
+      new_node_.push_back(i);
+      new_facet_.push_back(t);
     }
   }
-
-  // Carry the friction history of pairs that stay in the list.
-  auto& new_xi = new_xi_;
-  auto& new_tau = new_tau_;
-  auto& new_active = new_active_;
-  new_xi.assign(new_node.size(), 0.0);
-  new_tau.assign(new_node.size(), 0.0);
-  new_active.assign(new_node.size(), 0);
-  std::size_t o = 0;
-  for (std::size_t k = 0; k < new_node.size(); ++k)
+  cand_node_.swap(new_node_);
+  cand_facet_.swap(new_facet_);
+  if constexpr (T::contact_needs_candidate)
   {
-    while (o < cand_node_.size() && (cand_node_[o] < new_node[k] ||
-                                     (cand_node_[o] == new_node[k] && cand_seg_[o] < new_seg[k])))
-      ++o;
-    if (o < cand_node_.size() && cand_node_[o] == new_node[k] && cand_seg_[o] == new_seg[k])
-    {
-      new_xi[k] = cand_xi_[o];
-      new_tau[k] = cand_tau_[o];
-      new_active[k] = cand_active_[o];
-    }
+    // A contact whose pair left the list ends, with its friction history.
+    keep_.assign(nb, 0);
+    for (std::size_t k = 0; k < cand_node_.size(); ++k)
+      if (contact_facet_[cand_node_[k]] == cand_facet_[k])
+        keep_[cand_node_[k]] = 1;
+    for (std::int32_t i = 0; i < nb; ++i)
+      if (contact_facet_[i] >= 0 && !keep_[i])
+      {
+        contact_facet_[i] = -1;
+        std::fill_n(&contact_tau_[T::tau_size * static_cast<std::size_t>(i)], T::tau_size, 0.0);
+      }
   }
-  cand_node_.swap(new_node);
-  cand_seg_.swap(new_seg);
-  cand_xi_.swap(new_xi);
-  cand_tau_.swap(new_tau);
-  cand_active_.swap(new_active);
   stats_.candidates = static_cast<std::int64_t>(cand_node_.size());
   built_ = true;
 }
 
-double PenaltyContact2D::add_forces(std::span<const double> x0, std::span<const double> u,
-                                    std::span<double> f, double& dissipated)
+double PenaltyContact::add_forces(std::span<const double> x0, std::span<const double> u,
+                                  std::span<double> f, double& dissipated)
 {
-  if (seg_.empty())
+  if (facet_body_.empty())
     return 0;
+  return dim_ == 3 ? add_forces_dim<3>(x0, u, f, dissipated)
+                   : add_forces_dim<2>(x0, u, f, dissipated);
+}
+
+template <int D>
+double PenaltyContact::add_forces_dim(std::span<const double> x0, std::span<const double> u,
+                                      std::span<double> f, double& dissipated)
+{
+  using T = FacetTraits<D>;
+  using Geo = typename T::Geo;
+  using Coords = typename T::Coords;
+  using Tau = typename T::Tau;
+  constexpr int P = T::nodes, S = T::tau_size;
   const auto nb = static_cast<std::int32_t>(node_.size());
-  auto X = [&](std::int32_t n, int d) { return x0[2 * n + d] + u[2 * n + d]; };
+  auto X = [&](std::int32_t n, double* out)
+  {
+    for (int d = 0; d < D; ++d)
+      out[d] = x0[D * static_cast<std::size_t>(n) + d] + u[D * static_cast<std::size_t>(n) + d];
+  };
   bool stale = !built_;
   if (!stale)
   {
     const double lim2 = 0.25 * skin_ * skin_;
     for (std::int32_t i = 0; i < nb && !stale; ++i)
     {
-      const double dx = X(node_[i], 0) - x_build_[2 * i], dy = X(node_[i], 1) - x_build_[2 * i + 1];
-      stale = dx * dx + dy * dy > lim2;
+      double p[D], d2 = 0;
+      X(node_[i], p);
+      for (int d = 0; d < D; ++d)
+        d2 += (p[d] - x_build_[D * i + d]) * (p[d] - x_build_[D * i + d]);
+      stale = d2 > lim2;
     }
   }
   if (stale)
-    rebuild(x0, u);
+    rebuild<D>(x0, u);
 
   double energy = 0;
   std::int64_t active = 0;
   const std::size_t nk = cand_node_.size();
   std::size_t k0 = 0;
+  constexpr double slide_tolerance = 1e-3; // of the facet's size
+  // A node lies behind a facet: penetrating it (by less than half its size)
+  // and projecting onto it, within a parametric tolerance.
+  auto penetrates = [](const Geo& q)
+  { return T::ok(q) && T::gap(q) < -1e-12 * T::size(q) && T::gap(q) > -0.5 * T::size(q); };
+  auto behind = [&](const Geo& q)
+  { return penetrates(q) && T::inside(T::coords(q), slide_tolerance); };
   while (k0 < nk)
   {
-    // The candidates of one contactor node; it contacts at most one segment.
+    // The candidates of one contactor node; it contacts at most one facet.
     // Following Figure 5, the node's current and previous positions are
     // projected on the target in its current and previous configurations:
     //  1. a contact of the previous step goes on while the node stays behind
-    //     its segment and projects onto it;
-    //  2. a node sliding off the end of its segment passes, with its friction
-    //     history, to a neighbouring segment it lies behind;
-    //  3. a new contact needs the node to have crossed the segment during the
-    //     step, with the crossing point on the segment (the first crossed
+    //     its facet and projects onto it;
+    //  2. a node sliding off the edge of its facet passes, with its friction
+    //     history, to a neighbouring facet it lies behind;
+    //  3. a new contact needs the node to have crossed the facet during the
+    //     step, with the crossing point on the facet (the first crossed
     //     wins): a node that enters near a corner is pushed back through the
-    //     face it crossed, not through a collinear or neighbouring face.
+    //     face it crossed, not through a coplanar or neighbouring face.
     const std::int32_t i = cand_node_[k0];
     std::size_t k1 = k0;
     while (k1 < nk && cand_node_[k1] == i)
       ++k1;
-    const std::int32_t ns_ = node_[i];
-    if (static_cast<std::size_t>(ns_) < excluded_.size() && excluded_[ns_])
+    const std::int32_t ns = node_[i];
+    double* tau_i = &contact_tau_[S * static_cast<std::size_t>(i)];
+    if (static_cast<std::size_t>(ns) < excluded_.size() && excluded_[ns])
     {
-      for (std::size_t k = k0; k < k1; ++k)
-        cand_active_[k] = 0, cand_tau_[k] = 0;
+      contact_facet_[i] = -1;
+      std::fill_n(tau_i, S, 0.0);
       k0 = k1;
       continue;
     }
-    const double xs = X(ns_, 0), ys = X(ns_, 1);
-    const double xs_p = x_prev_[2 * i], ys_p = x_prev_[2 * i + 1];
-    struct Geo
+    double xs[D];
+    X(ns, xs);
+    const double* xs_p = &x_prev_[D * static_cast<std::size_t>(i)];
+    auto geometry_of = [&](std::int32_t t)
     {
-      double xi, g, len, ux, uy, xi_p, g_p;
-    };
-    auto geometry = [&](std::size_t k)
-    {
-      const std::int32_t sk = cand_seg_[k];
-      const std::int32_t a = seg_[2 * sk], b = seg_[2 * sk + 1];
-      const std::int32_t ia = seg_bidx_[2 * sk], ib = seg_bidx_[2 * sk + 1];
-      Geo q{};
-      const double xa = X(a, 0), ya = X(a, 1), ex = X(b, 0) - xa, ey = X(b, 1) - ya;
-      q.len = std::hypot(ex, ey);
-      q.ux = ex / q.len, q.uy = ey / q.len;
-      q.xi = ((xs - xa) * q.ux + (ys - ya) * q.uy) / q.len;
-      q.g = (xs - xa) * q.uy - (ys - ya) * q.ux; // outward normal (uy, -ux)
-      const double pxa = x_prev_[2 * ia], pya = x_prev_[2 * ia + 1];
-      const double pex = x_prev_[2 * ib] - pxa, pey = x_prev_[2 * ib + 1] - pya;
-      const double pl = std::hypot(pex, pey);
-      q.xi_p = ((xs_p - pxa) * pex + (ys_p - pya) * pey) / (pl * pl);
-      q.g_p = ((xs_p - pxa) * pey - (ys_p - pya) * pex) / pl;
-      return q;
-    };
-    constexpr double slide_tolerance = 1e-3; // of the segment length
-    auto behind = [&](const Geo& q)
-    {
-      return q.g < -1e-12 * q.len && q.g > -0.5 * q.len && q.xi >= -slide_tolerance &&
-             q.xi <= 1 + slide_tolerance;
-    };
-    std::size_t prev = nk;
-    for (std::size_t k = k0; k < k1; ++k)
-      if (cand_active_[k])
-        prev = k;
-    std::size_t best = nk;
-    double tau_old = 0;
-    [[maybe_unused]] bool persistent = false; // a contact carried over from the previous step
-    double xi_start = 0;                      // projection where the slip of this step starts
-    Geo q{};
-    if (prev != nk)
-    {
-      const Geo qp = geometry(prev);
-      if (behind(qp))
+      double now[P][D];
+      const double* prev[P];
+      for (int j = 0; j < P; ++j)
       {
-        best = prev, q = qp, tau_old = cand_tau_[prev], persistent = true, xi_start = qp.xi_p;
+        X(facet_[P * static_cast<std::size_t>(t) + j], now[j]);
+        prev[j] = &x_prev_[D * static_cast<std::size_t>(facet_bidx_[P * t + j])];
       }
+      return T::project(xs, xs_p, now, prev);
+    };
+    // The contact of the previous step (its facet), and the one chosen
+    // now: a facet index, -1 for none.
+    const std::int32_t tp = contact_facet_[i];
+    std::int32_t best = -1;
+    Tau tau_old{};
+    Coords start{}; // where the slip of this step starts
+    Geo q{};
+    if (tp >= 0)
+    {
+      const Geo qp = geometry_of(tp);
+      if (behind(qp))
+        best = tp, q = qp;
       else
       {
-        // Sliding off the end of the segment: pass on to a neighbouring
-        // segment that continues the surface smoothly (normals within 30
-        // degrees); at a sharper (convex) corner stay with the segment, its
-        // end node taking the force, while the node is still behind it.
-        const std::int32_t sp = cand_seg_[prev];
+        // Sliding off the edge of the facet: pass on to a neighbouring
+        // facet that continues the surface smoothly (normals within 30
+        // degrees); at a sharper (convex) corner stay with the facet, its
+        // edge nodes taking the force, while the node is still behind it.
         double best_depth = std::numeric_limits<double>::max();
+        const std::int32_t* fp = &facet_[P * static_cast<std::size_t>(tp)];
         for (std::size_t k = k0; k < k1; ++k)
         {
-          const std::int32_t sk = cand_seg_[k];
-          const bool adjacent =
-              sk != sp &&
-              (seg_[2 * sk] == seg_[2 * sp] || seg_[2 * sk] == seg_[2 * sp + 1] ||
-               seg_[2 * sk + 1] == seg_[2 * sp] || seg_[2 * sk + 1] == seg_[2 * sp + 1]);
+          const std::int32_t tk = cand_facet_[k];
+          const std::int32_t* fk = &facet_[P * static_cast<std::size_t>(tk)];
+          const bool adjacent = tk != tp && std::any_of(fk, fk + P,
+                                                        [&](std::int32_t n) {
+                                                          return std::find(fp, fp + P, n) != fp + P;
+                                                        });
           if (!adjacent)
             continue;
-          const Geo qk = geometry(k);
-          const bool smooth = qk.ux * qp.ux + qk.uy * qp.uy > 0.866;
-          if (smooth && behind(qk) && -qk.g < best_depth)
-            best = k, q = qk, best_depth = -qk.g;
+          const Geo qk = geometry_of(tk);
+          if (T::ok(qk) && T::ok(qp) && T::normal_cos(qk, qp) > 0.866 && behind(qk) &&
+              -T::gap(qk) < best_depth)
+            best = tk, q = qk, best_depth = -T::gap(qk);
         }
-        if (best == nk && qp.g < -1e-12 * qp.len && qp.g > -0.5 * qp.len && qp.xi > -0.5 &&
-            qp.xi < 1.5)
-          best = prev, q = qp;
-        if (best != nk)
-          tau_old = cand_tau_[prev], persistent = true, xi_start = q.xi_p;
+        if (best < 0 && penetrates(qp) && T::within_reach(T::coords(qp)))
+          best = tp, q = qp;
+      }
+      if (best >= 0)
+      {
+        std::copy_n(tau_i, S, tau_old.begin());
+        start = T::coords_prev(q);
       }
     }
-    if (best == nk)
+    if (best < 0)
     {
       double first = std::numeric_limits<double>::max();
       double best_depth = std::numeric_limits<double>::max();
       for (std::size_t k = k0; k < k1; ++k)
       {
-        const Geo qk = geometry(k);
+        const Geo qk = geometry_of(cand_facet_[k]);
         if (!behind(qk))
           continue;
         if (first_call_)
         {
-          // Bodies that start in contact: the least penetrated segment.
-          if (-qk.g < best_depth)
-            best = k, q = qk, best_depth = -qk.g, xi_start = qk.xi;
+          // Bodies that start in contact: the least penetrated facet.
+          if (-T::gap(qk) < best_depth)
+            best = cand_facet_[k], q = qk, best_depth = -T::gap(qk), start = T::coords(qk);
           continue;
         }
-        // crossed during the step: not behind the segment before, behind now
-        if (qk.g_p < -1e-12 * qk.len)
+        // crossed during the step: not behind the facet before, behind now
+        if (!T::ok_prev(qk) || T::gap_prev(qk) < -1e-12 * T::size_prev(qk))
           continue;
-        const double t = std::max(qk.g_p, 0.0) / (std::max(qk.g_p, 0.0) - qk.g);
-        const double xi_cross = qk.xi_p + t * (qk.xi - qk.xi_p);
+        const double gp = std::max(T::gap_prev(qk), 0.0);
+        const double t = gp / (gp - T::gap(qk));
+        const Coords cn = T::coords(qk), cp = T::coords_prev(qk);
+        Coords cross;
+        for (std::size_t c = 0; c < cross.size(); ++c)
+          cross[c] = cp[c] + t * (cn[c] - cp[c]);
         // The slip of the step is measured from the previous projection, as
         // for a persistent contact: the friction force acts over the whole
         // step in the time integration, so its work and the dissipation
         // booked for it agree.
-        if (xi_cross >= -1e-9 && xi_cross <= 1 + 1e-9 && t < first)
-          best = k, q = qk, first = t, xi_start = qk.xi_p;
+        if (T::inside(cross, 1e-9) && t < first)
+          best = cand_facet_[k], q = qk, first = t, start = cp;
       }
     }
-    for (std::size_t k = k0; k < k1; ++k)
-      if (k != best)
-      {
-        cand_active_[k] = 0;
-        cand_tau_[k] = 0;
-      }
     k0 = k1;
-    if (best == nk)
+    contact_facet_[i] = best;
+    if (best < 0)
+    {
+      std::fill_n(tau_i, S, 0.0);
       continue;
-    const std::size_t k = best;
-    const double xi = std::clamp(q.xi, 0.0, 1.0), g = q.g, len = q.len;
-    const double tx = q.ux, ty = q.uy, nx = q.uy, ny = -q.ux;
-    const std::int32_t s = cand_seg_[k];
-    const std::int32_t a = seg_[2 * s], b = seg_[2 * s + 1];
-    const ContactLaw& law = laws_[pair_law_[node_body_[i] * num_bodies_ + seg_body_[s]]];
+    }
+    const std::int32_t t = best;
+    const ContactLaw& law = laws_[pair_law_[node_body_[i] * num_bodies_ + facet_body_[t]]];
     const double A = node_area_[i];
+    const double g = T::gap(q);
     const double p = law.normal_penalty * (-g); // normal traction, >= 0
-    double tau = 0;
+    Tau tau{};
     if (law.tangential_penalty > 0)
     {
-      // Slip of the node along the target: its current and previous
-      // positions projected on the target's current and previous
-      // configurations (Figure 5), also on the step a contact starts.
-      const double dgt = (q.xi - xi_start) * len;
-      const double trial = tau_old + law.tangential_penalty * dgt;
+      // Stick/slip return: the elastic predictor capped at mu p, the work of
+      // the slip dissipated.
+      const Tau trial = T::trial(tau_old, q, start, law.tangential_penalty);
+      const double mag = T::norm(trial);
       const double limit = law.friction * p;
-      if (std::abs(trial) > limit)
+      if (mag > limit)
       {
-        tau = std::copysign(limit, trial);
-        const double slip = (std::abs(trial) - limit) / law.tangential_penalty;
-        dissipated += A * limit * slip;
+        tau = T::cap(trial, mag, limit);
+        dissipated += T::slip_work(A, limit, mag, law.tangential_penalty);
       }
       else
         tau = trial;
     }
-    cand_active_[k] = 1;
-    cand_xi_[k] = xi;
-    cand_tau_[k] = tau;
+    std::copy(tau.begin(), tau.end(), tau_i);
     ++active;
     energy += A * 0.5 * p * (-g);
     if (law.tangential_penalty > 0)
-      energy += A * 0.5 * tau * tau / law.tangential_penalty;
+      energy += T::spring_energy(A, tau, law.tangential_penalty);
     // Force on the contactor node: normal push-out, friction against the slip.
-    const double Fx = A * (p * nx - tau * tx), Fy = A * (p * ny - tau * ty);
-    // Target nodes take -F at the projection point plus a couple lambda n that
-    // makes the angular momentum balance exact (x_s - x_p = g n).
-    const double lambda = -g * (nx * Fy - ny * Fx) / len;
-    const double fax = -(1 - xi) * Fx + lambda * nx, fay = -(1 - xi) * Fy + lambda * ny;
-    const double fbx = -xi * Fx - lambda * nx, fby = -xi * Fy - lambda * ny;
-    f[2 * ns_] -= Fx;
-    f[2 * ns_ + 1] -= Fy;
-    f[2 * a] -= fax;
-    f[2 * a + 1] -= fay;
-    f[2 * b] -= fbx;
-    f[2 * b + 1] -= fby;
+    const auto n = T::normal(q);
+    const auto tv = T::traction(tau, q);
+    double F[D];
+    for (int d = 0; d < D; ++d)
+      F[d] = A * (p * n[d] - tv[d]);
+    // The facet takes -F at the projection point (weights N) plus normal
+    // forces lam_j n that make the pair free of moment.
+    double now[P][D], N[P], lam[P];
+    const std::int32_t* ft = &facet_[P * static_cast<std::size_t>(t)];
+    for (int j = 0; j < P; ++j)
+      X(ft[j], now[j]);
+    T::distribute(q, xs, now, F, N, lam);
+    for (int d = 0; d < D; ++d)
+    {
+      f[D * static_cast<std::size_t>(ns) + d] -= F[d];
+      for (int j = 0; j < P; ++j)
+        f[D * static_cast<std::size_t>(ft[j]) + d] -= -N[j] * F[d] + lam[j] * n[d];
+    }
   }
   stats_.active = active;
   for (std::int32_t j = 0; j < nb; ++j)
-    x_prev_[2 * j] = X(node_[j], 0), x_prev_[2 * j + 1] = X(node_[j], 1);
+    X(node_[j], &x_prev_[D * static_cast<std::size_t>(j)]);
   first_call_ = false;
   return energy;
 }
 
-double PenaltyContact2D::max_omega_squared(std::span<const double> node_mass) const
+double PenaltyContact::max_omega_squared(std::span<const double> node_mass) const
 {
   double w2 = 0;
   for (std::size_t i = 0; i < node_.size(); ++i)
@@ -539,14 +530,13 @@ double PenaltyContact2D::max_omega_squared(std::span<const double> node_mass) co
   return w2;
 }
 
-std::size_t PenaltyContact2D::memory_bytes() const
+std::size_t PenaltyContact::memory_bytes() const
 {
   auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
-  return b(seg_) + b(seg_body_) + b(node_) + b(node_body_) + b(node_area_) + b(node_seg_off_) +
-         b(node_seg_) + b(node_law_alpha_) + b(cand_node_) + b(cand_seg_) + b(cand_xi_) +
-         b(cand_tau_) + b(cand_active_) + b(x_build_) + b(keys_) + b(bucket_off_) + b(bucket_seg_) +
-         b(scratch_seg_) + b(scratch_fill_) + b(scratch_local_) + b(new_node_) + b(new_seg_) +
-         b(new_xi_) + b(new_tau_) + b(new_active_);
+  return b(facet_) + b(facet_bidx_) + b(facet_body_) + b(node_) + b(node_body_) + b(node_area_) +
+         b(node_law_alpha_) + b(cand_node_) + b(cand_facet_) + b(contact_facet_) + b(contact_tau_) +
+         b(x_build_) + b(x_prev_) + b(box_) + b(bucket_off_) + b(bucket_facet_) + b(fill_) +
+         b(local_) + b(new_node_) + b(new_facet_) + b(keep_);
 }
 
 } // namespace fdem::contact

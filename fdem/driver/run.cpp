@@ -604,10 +604,10 @@ RunSummary run(const model::Model& model, const RunOptions& options)
     }
     j["interfaces"].push_back(ji);
   }
-  if (solver.has_contact())
-    j["contact"] = {{"candidates", solver.contact_stats().candidates},
-                    {"active", solver.contact_stats().active},
-                    {"rebuilds", solver.contact_stats().rebuilds}};
+  if (!solver.contact().empty())
+    j["contact"] = {{"candidates", solver.contact().stats().candidates},
+                    {"active", solver.contact().stats().active},
+                    {"rebuilds", solver.contact().stats().rebuilds}};
   if (solver.forms_cracks())
   {
     const auto& c = solver.crack_stats();

@@ -127,7 +127,7 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
     if (dim_ == 3)
     {
       bond_omega2_ = bonds3_.max_omega_squared(node_masses());
-      contact3_.set_excluded_nodes(bonds3_.bonded_nodes());
+      contact_.set_excluded_nodes(bonds3_.bonded_nodes());
     }
     else
     {
@@ -176,20 +176,12 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   // Bodies that overlap at t = 0 would start with energy stored in their
   // contacts: refuse them (a copy of the contact sets evaluates u = 0, so
   // that their state is untouched).
-  if (has_contact())
+  if (!contact_.empty())
   {
     std::vector<double> f0(u_.size(), 0.0), u0(u_.size(), 0.0);
     double friction0 = 0, stored0 = 0;
-    if (!contact_.empty())
-    {
-      auto c = contact_;
-      stored0 += c.add_forces(x_, u0, f0, friction0);
-    }
-    if (!contact3_.empty())
-    {
-      auto c = contact3_;
-      stored0 += c.add_forces(x_, u0, f0, friction0);
-    }
+    auto c = contact_;
+    stored0 += c.add_forces(x_, u0, f0, friction0);
     if (stored0 > energy_.roundoff)
       throw InputError(fmt::format(
           "{}: the bodies overlap at t = 0: their contacts store {:.4g} N mm before anything "
@@ -246,23 +238,14 @@ void ExplicitSolver::rebuild_mesh_data()
           static_cast<std::int32_t>(laws.size());
       laws.push_back(c.law);
     }
-    if (dim_ == 3)
-    {
-      const auto faces = mesh::extract_boundary_faces(cells_, cell_offsets_, cell_types_,
-                                                      static_cast<std::int32_t>(nn));
-      contact3_.build(faces, node_body_, x_, nb, std::move(laws), std::move(pair_law),
-                      step_ > 0 ? std::span<const double>(u_) : std::span<const double>());
-      update_stable_step();
-      ++mesh_version_;
-      return;
-    }
-    const auto boundary = mesh::extract_boundary(cells_, static_cast<std::int32_t>(nn));
-    std::vector<double> seg_t(boundary.segment_cell.size());
-    for (std::size_t s = 0; s < seg_t.size(); ++s)
-      seg_t[s] = model_.sections[section_[boundary.segment_cell[s]]].thickness;
+    std::vector<double> cell_t(section_.size());
+    for (std::size_t c = 0; c < cell_t.size(); ++c)
+      cell_t[c] = model_.sections[section_[c]].thickness;
+    const auto surface = mesh::extract_surface(dim_, cells_, cell_offsets_, cell_types_, cell_t,
+                                               static_cast<std::int32_t>(nn));
     // At the start the bodies that touch are found in contact; after a
     // topology change the contacts go on from the current positions.
-    contact_.build(boundary, node_body_, seg_t, x_, nb, std::move(laws), std::move(pair_law),
+    contact_.build(surface, node_body_, x_, nb, std::move(laws), std::move(pair_law),
                    step_ > 0 ? std::span<const double>(u_) : std::span<const double>());
   }
   update_stable_step();
@@ -292,8 +275,6 @@ void ExplicitSolver::update_stable_step()
   };
   if (!contact_.empty())
     stiffen(contact_omega2_ = contact_.max_omega_squared(node_masses()));
-  if (!contact3_.empty())
-    stiffen(contact_omega2_ = contact3_.max_omega_squared(node_masses()));
   if (bond_omega2_ > 0)
     stiffen(bond_omega2_);
 }
@@ -396,8 +377,6 @@ void ExplicitSolver::step(double t_stop)
       double stored = 0;
       if (!contact_.empty())
         stored += contact_.add_forces(x_, u_, f_, friction);
-      if (!contact3_.empty())
-        stored += contact3_.add_forces(x_, u_, f_, friction);
       if (!bonds_.empty())
         stored += bonds_.add_forces(x_, u_, f_, fracture);
       if (!bonds3_.empty())
@@ -1098,7 +1077,7 @@ void ExplicitSolver::apply_topology_change(const mesh::TopologyChange& change)
     const auto faces = mesh::extract_boundary_faces(cells_, cell_offsets_, cell_types_,
                                                     static_cast<std::int32_t>(x_.size() / 3));
     bonds3_.remap(faces, x_, old_nodes, change.new_nodes);
-    contact3_.set_excluded_nodes(bonds3_.bonded_nodes());
+    contact_.set_excluded_nodes(bonds3_.bonded_nodes());
     bond_omega2_ = bonds3_.max_omega_squared(node_masses());
     update_stable_step();
   }
@@ -1200,10 +1179,10 @@ double ExplicitSolver::total_mass() const
 std::size_t ExplicitSolver::memory_bytes() const
 {
   auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
-  return bonds_.memory_bytes() + bonds3_.memory_bytes() + contact_.memory_bytes() +
-         contact3_.memory_bytes() + b(body_) + b(node_body_) + b(x_) + b(cells_) + b(section_) +
-         b(u_) + b(v_) + b(a_) + b(f_) + b(mass_) + b(minv_) + b(load_prev_) + b(react_prev_) +
-         b(slots_) + b(cell_offsets_) + b(cell_types_) + active_->memory_bytes();
+  return bonds_.memory_bytes() + bonds3_.memory_bytes() + contact_.memory_bytes() + b(body_) +
+         b(node_body_) + b(x_) + b(cells_) + b(section_) + b(u_) + b(v_) + b(a_) + b(f_) +
+         b(mass_) + b(minv_) + b(load_prev_) + b(react_prev_) + b(slots_) + b(cell_offsets_) +
+         b(cell_types_) + active_->memory_bytes();
 }
 
 } // namespace fdem::solver

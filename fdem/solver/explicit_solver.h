@@ -4,7 +4,6 @@
 
 #include "contact/bonded_interface_3d.h"
 #include "contact/penalty_contact.h"
-#include "contact/penalty_contact_3d.h"
 #include "element/solid3d.h"
 #include "element/tri3_plane_stress.h"
 #include "model/model.h"
@@ -100,14 +99,8 @@ public:
   /// The 2D triangles (empty in 3D) and the 3D solids (empty in 2D).
   const element::Tri3PlaneStress& elements() const { return elements_; }
   const element::Solid3D& solids() const { return solids_; }
-  const contact::PenaltyContact2D& contact() const { return contact_; }
-  const contact::PenaltyContact3D& contact_3d() const { return contact3_; }
-  /// The counters of the contact in use (2D or 3D).
-  const contact::ContactStats& contact_stats() const
-  {
-    return dim_ == 3 ? contact3_.stats() : contact_.stats();
-  }
-  bool has_contact() const { return !contact_.empty() || !contact3_.empty(); }
+  /// Contact between the bodies (empty without [[contact]]), 2D or 3D.
+  const contact::PenaltyContact& contact() const { return contact_; }
   const contact::BondedInterfaces2D& bonds() const { return bonds_; }
   const contact::BondedInterfaces3D& bonds_3d() const { return bonds3_; }
   /// Empty, or why a material return mapping failed (element, stress):
@@ -232,8 +225,7 @@ private:
   std::vector<std::int32_t> section_;      ///< per cell
   std::vector<std::int32_t> body_;         ///< body per cell
   std::vector<std::int32_t> node_body_;    ///< body per node
-  contact::PenaltyContact2D contact_;
-  contact::PenaltyContact3D contact3_;
+  contact::PenaltyContact contact_;
   contact::BondedInterfaces2D bonds_;
   contact::BondedInterfaces3D bonds3_;
   double bond_omega2_ = 0;    ///< squared frequency the bonds add (stable step)

@@ -200,10 +200,11 @@ TEST(Contact, ForcesBalanceInForceAndMoment)
   solver::ExplicitSolver s(m);
   std::vector<std::int32_t> body(s.num_nodes());
   const auto x0 = s.coordinates();
-  const auto boundary = mesh::extract_boundary(s.elements().connectivity(), s.num_nodes());
-  std::vector<double> seg_t(boundary.segment_cell.size(), 1.0);
-  contact::PenaltyContact2D c;
-  c.build(boundary, s.node_body(), seg_t, x0, 2, {{1e6, 1e6, 0.5}}, {-1, 0, 0, -1});
+  const auto conn = s.elements().connectivity();
+  const std::vector<double> cell_t(conn.size() / 3, 1.0);
+  const auto surface = mesh::extract_surface(2, conn, {}, {}, cell_t, s.num_nodes());
+  contact::PenaltyContact c;
+  c.build(surface, s.node_body(), x0, 2, {{1e6, 1e6, 0.5}}, {-1, 0, 0, -1});
   // Push body b into a (rotated, sheared, moving in steps) and accumulate.
   std::vector<double> u(x0.size(), 0.0), f(x0.size(), 0.0);
   const auto nb = s.node_body();

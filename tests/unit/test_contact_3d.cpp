@@ -1,11 +1,14 @@
-// Penalty contact with friction in 3D (contact/penalty_contact_3d.h):
+// Penalty contact with friction in 3D (contact/penalty_contact.h):
 // boundary faces, conservation laws, Coulomb sliding.
+#include "contact/penalty_contact.h"
 #include "mesh/bodies.h"
 #include "solver/explicit_solver.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <span>
 
 #include "energy_audit.h"
 #include "model_builder.h"
@@ -52,6 +55,79 @@ std::array<double, 6> momenta(const solver::ExplicitSolver& s)
     p[5] += m[3 * n] * (X[0] * V[1] - X[1] * V[0]);
   }
   return p;
+}
+
+/// Two bodies in contact, built without a solver: a (1 x 1 [x 1]) below and
+/// a smaller b (0.6 x 0.5 [x 0.6]) touching its top (y = 1 in 2D, z = 1 in
+/// 3D), inset by 0.2 from its sides.
+struct TouchingBodies
+{
+  int dim = 2;
+  mesh::Mesh mesh;
+  std::vector<std::int32_t> node_body;
+};
+
+TouchingBodies touching_bodies(int dim)
+{
+  TouchingBodies t;
+  t.dim = dim;
+  mesh::Mesh b;
+  if (dim == 2)
+  {
+    t.mesh = mesh::make_rectangle(1, 1, 6, 6);
+    b = mesh::make_rectangle(0.6, 0.5, 5, 4);
+  }
+  else
+  {
+    t.mesh = mesh::make_box(1, 1, 1, 4, 4, 4, CellType::wedge6);
+    b = mesh::make_box(0.6, 0.6, 0.5, 3, 3, 2, CellType::hexahedron8);
+  }
+  mesh::append(t.mesh, b, 0.2, dim == 2 ? 1.0 : 0.2, "_b", dim == 3 ? 1.0 : 0.0);
+  t.node_body.assign(t.mesh.num_nodes(), 0);
+  for (auto n : t.mesh.find_group("domain_b")->nodes)
+    t.node_body[n] = 1;
+  return t;
+}
+
+mesh::Surface surface_of(const mesh::Mesh& m)
+{
+  const std::vector<double> cell_t(m.num_cells(), 1.0);
+  return mesh::extract_surface(m.gdim, m.cells, m.offsets(), m.types(), cell_t, m.num_nodes());
+}
+
+/// The displacement of step k: body b pressed into a (2e-4 per step),
+/// sliding (3e-4 per step) and turning (2e-3 rad per step, in the plane in
+/// 2D, about the vertical in 3D) about the middle of its base.
+void press_and_slide(const TouchingBodies& t, int k, std::span<double> u)
+{
+  const int D = t.dim;
+  const double th = 0.002 * k, slide = 3e-4 * k, press = -2e-4 * k;
+  for (std::int32_t n = 0; n < t.mesh.num_nodes(); ++n)
+  {
+    if (t.node_body[n] != 1)
+      continue;
+    const double* x = &t.mesh.x[D * n];
+    if (D == 2)
+    {
+      const double X = x[0] - 0.5, Y = x[1] - 1.0;
+      u[2 * n] = std::cos(th) * X - std::sin(th) * Y - X + slide;
+      u[2 * n + 1] = std::sin(th) * X + std::cos(th) * Y - Y + press;
+    }
+    else
+    {
+      const double X = x[0] - 0.5, Y = x[1] - 0.5;
+      u[3 * n] = std::cos(th) * X - std::sin(th) * Y - X + slide;
+      u[3 * n + 1] = std::sin(th) * X + std::cos(th) * Y - Y + 0.5 * slide;
+      u[3 * n + 2] = press;
+    }
+  }
+}
+
+contact::PenaltyContact contact_of(const TouchingBodies& t)
+{
+  contact::PenaltyContact c;
+  c.build(surface_of(t.mesh), t.node_body, t.mesh.x, 2, {{1e6, 1e6, 0.3}}, {-1, 0, 0, -1});
+  return c;
 }
 } // namespace
 
@@ -126,7 +202,7 @@ TEST(Contact3D, ObliqueFrictionalImpactConservesMomentum)
   {
     s.step();
     audit.sample(s);
-    peak_active = std::max(peak_active, static_cast<double>(s.contact_stats().active));
+    peak_active = std::max(peak_active, static_cast<double>(s.contact().stats().active));
   }
   const auto p1 = momenta(s);
   const double pscale = std::hypot(p0[0], p0[1], p0[2]);
@@ -142,7 +218,8 @@ TEST(Contact3D, ObliqueFrictionalImpactConservesMomentum)
   std::printf("3D oblique impact: peak active %g, friction loss %.3e of %.3e, energy error max "
               "%.2e at %.3e s (end %.2e), %ld rebuilds, |dp|/|p| %.1e, |dL|/|L| %.1e\n",
               peak_active, s.energies().friction, s.energies().initial, audit.max(),
-              audit.at_time(), s.energies().error(), static_cast<long>(s.contact_stats().rebuilds),
+              audit.at_time(), s.energies().error(),
+              static_cast<long>(s.contact().stats().rebuilds),
               std::hypot(p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]) / pscale,
               std::hypot(p1[3] - p0[3], p1[4] - p0[4], p1[5] - p0[5]) / lscale);
 }
@@ -209,4 +286,136 @@ TEST(Contact3D, SlidingBlockDeceleratesAtMuG)
   EXPECT_NEAR(a / (mu * g), 1.0, 0.015);
   EXPECT_NEAR(a / (mu * n_mean), 1.0, 0.02);
   EXPECT_LT(audit.max(), 2e-2);
+}
+
+// The contact forces alone in 3D: for a body pressed, turned and sliding on
+// another, the forces sum to zero to round-off (at most 1.0e-16 of the sum
+// of their magnitudes measured, limit 1e-15) and so does their moment about
+// the origin (at most 6.2e-17 measured, limit 1e-15: force at the projection
+// point plus the normal forces lambda_j n on the triangle).
+TEST(Contact3D, ForcesBalanceInForceAndMoment)
+{
+  const auto t = touching_bodies(3);
+  auto c = contact_of(t);
+  std::vector<double> u(t.mesh.x.size(), 0.0), f(u.size(), 0.0);
+  double max_rel_force = 0, max_rel_moment = 0;
+  std::int64_t peak_active = 0;
+  for (int k = 0; k < 60; ++k)
+  {
+    press_and_slide(t, k, u);
+    std::fill(f.begin(), f.end(), 0.0);
+    double diss = 0;
+    c.add_forces(t.mesh.x, u, f, diss);
+    peak_active = std::max(peak_active, c.stats().active);
+    double F[3] = {0, 0, 0}, M[3] = {0, 0, 0}, fabs_sum = 0;
+    for (std::int32_t n = 0; n < t.mesh.num_nodes(); ++n)
+    {
+      double X[3];
+      for (int d = 0; d < 3; ++d)
+      {
+        X[d] = t.mesh.x[3 * n + d] + u[3 * n + d];
+        F[d] += f[3 * n + d];
+      }
+      const double* fn = &f[3 * n];
+      M[0] += X[1] * fn[2] - X[2] * fn[1];
+      M[1] += X[2] * fn[0] - X[0] * fn[2];
+      M[2] += X[0] * fn[1] - X[1] * fn[0];
+      fabs_sum += std::hypot(fn[0], fn[1], fn[2]);
+    }
+    if (fabs_sum > 0)
+    {
+      max_rel_force = std::max(max_rel_force, std::hypot(F[0], F[1], F[2]) / fabs_sum);
+      max_rel_moment = std::max(max_rel_moment, std::hypot(M[0], M[1], M[2]) / (fabs_sum * 2.0));
+    }
+  }
+  std::printf("3D contact forces: peak active %ld, |sum F| / sum |F| %.2e, |sum M| / (2 sum |F|) "
+              "%.2e\n",
+              static_cast<long>(peak_active), max_rel_force, max_rel_moment);
+  EXPECT_GT(peak_active, 20);
+  EXPECT_LT(max_rel_force, 1e-15);
+  EXPECT_LT(max_rel_moment, 1e-15);
+}
+
+// Renumbering the mesh nodes (renumber_nodes, then build() on the
+// renumbered surface with the current displacement, as the solver does)
+// keeps the contacts in force with their friction history, in 2D and 3D:
+// the forces afterwards are those of the same contact rebuilt without
+// renumbering, to round-off (the boundary nodes are visited in another
+// order: measured 1.9e-16 in 2D and 1.6e-16 in 3D of the largest force,
+// limit 1e-15).
+// Without renumber_nodes the contacts are lost (the forces differ by
+// O(1) of the largest: the check can fail).
+TEST(Contact, RenumberedNodesKeepTheContactsInForce)
+{
+  for (int D : {2, 3})
+  {
+    const auto t = touching_bodies(D);
+    const std::int32_t nn = t.mesh.num_nodes();
+    auto c = contact_of(t);
+    std::vector<double> u(t.mesh.x.size(), 0.0), f(u.size(), 0.0);
+    double diss = 0;
+    int k = 0;
+    for (; k < 40; ++k)
+    {
+      press_and_slide(t, k, u);
+      c.add_forces(t.mesh.x, u, f, diss);
+    }
+    ASSERT_GT(c.stats().active, D == 2 ? 4 : 10) << D;
+    // The same bodies with their nodes numbered backwards.
+    std::vector<std::int32_t> new_node(nn);
+    for (std::int32_t n = 0; n < nn; ++n)
+      new_node[n] = nn - 1 - n;
+    TouchingBodies r = t;
+    for (auto& n : r.mesh.cells)
+      n = new_node[n];
+    for (std::int32_t n = 0; n < nn; ++n)
+    {
+      r.node_body[new_node[n]] = t.node_body[n];
+      for (int d = 0; d < D; ++d)
+        r.mesh.x[D * new_node[n] + d] = t.mesh.x[D * n + d];
+    }
+    auto permuted = [&](const std::vector<double>& v)
+    {
+      std::vector<double> w(v.size());
+      for (std::int32_t n = 0; n < nn; ++n)
+        for (int d = 0; d < D; ++d)
+          w[D * new_node[n] + d] = v[D * n + d];
+      return w;
+    };
+    const std::vector<std::int32_t> body_law = {-1, 0, 0, -1};
+    contact::PenaltyContact renumbered = c, forgetful = c;
+    renumbered.renumber_nodes(new_node);
+    renumbered.build(surface_of(r.mesh), r.node_body, r.mesh.x, 2, {{1e6, 1e6, 0.3}}, body_law,
+                     permuted(u));
+    forgetful.build(surface_of(r.mesh), r.node_body, r.mesh.x, 2, {{1e6, 1e6, 0.3}}, body_law,
+                    permuted(u));
+    c.build(surface_of(t.mesh), t.node_body, t.mesh.x, 2, {{1e6, 1e6, 0.3}}, body_law, u);
+    double max_diff = 0, max_lost = 0, max_f = 0;
+    for (; k < 50; ++k)
+    {
+      press_and_slide(t, k, u);
+      const auto ur = permuted(u);
+      std::vector<double> fr(u.size(), 0.0), fl(u.size(), 0.0);
+      std::fill(f.begin(), f.end(), 0.0);
+      double d0 = 0, d1 = 0, d2 = 0;
+      const double e0 = c.add_forces(t.mesh.x, u, f, d0);
+      const double e1 = renumbered.add_forces(r.mesh.x, ur, fr, d1);
+      forgetful.add_forces(r.mesh.x, ur, fl, d2);
+      EXPECT_NEAR(e1, e0, 1e-12 * e0) << D;
+      EXPECT_NEAR(d1, d0, 1e-12 * d0 + 1e-300) << D;
+      EXPECT_EQ(renumbered.stats().active, c.stats().active) << D;
+      const auto fp = permuted(f);
+      for (std::size_t i = 0; i < f.size(); ++i)
+      {
+        max_f = std::max(max_f, std::abs(f[i]));
+        max_diff = std::max(max_diff, std::abs(fr[i] - fp[i]));
+        max_lost = std::max(max_lost, std::abs(fl[i] - fp[i]));
+      }
+    }
+    std::printf("%dD renumbering: max force %.3e, difference %.2e, without renumber_nodes %.2e\n",
+                D, max_f, max_diff / max_f, max_lost / max_f);
+    EXPECT_GT(max_f, 0) << D;
+    EXPECT_LE(max_diff, 1e-15 * max_f) << D;
+    EXPECT_GT(max_lost, 0.1 * max_f) << D;
+  }
 }
