@@ -60,6 +60,10 @@ inline std::uint64_t spread_bits_3(std::uint64_t v)
   return v;
 }
 
+/// A node projecting within this (parametric) distance of a facet's edges
+/// still lies behind the facet.
+inline constexpr double slide_tolerance = 1e-3;
+
 template <int D> struct FacetTraits;
 
 /// 2D: node-to-segment. A segment (a, b) has the outward normal
@@ -366,7 +370,7 @@ template <> struct FacetTraits<3>
   {
     const auto& g = q.now;
     double w1 = g.b1, w2 = g.b2;
-    if (!inside({w1, w2}, 1e-3)) // the slide tolerance
+    if (!inside({w1, w2}, slide_tolerance))
     {
       w1 = std::clamp(w1, 0.0, 1.0), w2 = std::clamp(w2, 0.0, 1.0);
       if (w1 + w2 > 1)

@@ -13,6 +13,7 @@ namespace fdem::contact
 {
 
 using detail::FacetTraits;
+using detail::slide_tolerance;
 
 void PenaltyContact::build(const mesh::Surface& surface, std::span<const std::int32_t> node_body,
                            std::span<const double> x0, int num_bodies, std::vector<ContactLaw> laws,
@@ -148,73 +149,40 @@ void PenaltyContact::renumber_nodes(std::span<const std::int32_t> new_node)
     n = new_node[n];
 }
 
-template <int D> void PenaltyContact::rebuild(std::span<const double> x0, std::span<const double> u)
+namespace
 {
-  using T = FacetTraits<D>;
-  constexpr int P = T::nodes;
-  ++stats_.rebuilds;
-  const auto nb = static_cast<std::int32_t>(node_.size());
-  const auto nf = static_cast<std::int32_t>(facet_body_.size());
-  x_build_.resize(D * static_cast<std::size_t>(nb));
-  for (std::int32_t i = 0; i < nb; ++i)
-    for (int d = 0; d < D; ++d)
-      x_build_[D * i + d] = x0[D * node_[i] + d] + u[D * node_[i] + d];
-  auto Xb = [&](std::int32_t bidx) { return &x_build_[D * static_cast<std::size_t>(bidx)]; };
-  // Each facet's box grown by the skin (2 D floats per facet, rounded
-  // outwards): the cheap test before the exact distance; and the largest
-  // extent of a box, for the grid.
-  box_.resize(2 * D * static_cast<std::size_t>(nf));
-  double ext = 0;
-  for (std::int32_t t = 0; t < nf; ++t)
-    for (int d = 0; d < D; ++d)
-    {
-      double a = 1e300, b = -1e300;
-      for (int j = 0; j < P; ++j)
-      {
-        const double v = Xb(facet_bidx_[P * t + j])[d];
-        a = std::min(a, v);
-        b = std::max(b, v);
-      }
-      ext = std::max(ext, b - a);
-      box_[2 * D * t + d] = std::nextafter(static_cast<float>(a - skin_), -1e30f);
-      box_[2 * D * t + D + d] = std::nextafter(static_cast<float>(b + skin_), 1e30f);
-    }
-  // Bin the boxes on a hashed grid of cells as large as the largest grown
-  // box (so that a box overlaps at most 2 cells along each axis), by a
-  // counting sort: the cost is linear in the number of facets and nodes.
-  // Cell indices count from the box of the boundary (less one skin and one
-  // cell), so they are non-negative.
-  const double h = ext + 2 * skin_;
-  double lo[D];
-  std::fill(lo, lo + D, 1e300);
-  for (std::int32_t i = 0; i < nb; ++i)
-    for (int d = 0; d < D; ++d)
-      lo[d] = std::min(lo[d], x_build_[D * i + d]);
-  for (double& v : lo)
-    v -= 2 * skin_ + h;
-  // About two buckets per boundary node: an occupied cell holds several
-  // nodes, so collisions are rare and only add candidates the box test drops.
-  std::size_t table = 16;
-  while (table < 2 * static_cast<std::size_t>(nb))
-    table *= 2;
-  const std::uint64_t mask = table - 1;
-  auto cell = [&](double v, int d)
-  { return static_cast<std::int64_t>(std::floor((v - lo[d]) / h)); };
-  // The cells a facet's box overlaps, from its stored (float) box: the
-  // same in both passes of the counting sort.
-  auto for_cells = [&](std::int32_t t, auto&& fn)
+/// The hashed grid of the broad phase: cells of size h counted from lo
+/// (non-negative indices), hashed into a table of mask + 1 buckets.
+template <int D> struct Grid
+{
+  double lo[D] = {};
+  double h = 0;
+  std::uint64_t mask = 0;
+
+  std::int64_t cell(double v, int d) const
   {
-    const float* bx = &box_[2 * D * static_cast<std::size_t>(t)];
+    return static_cast<std::int64_t>(std::floor((v - lo[d]) / h));
+  }
+  std::uint64_t bucket(const double* p) const
+  {
+    std::int64_t c[D];
+    for (int d = 0; d < D; ++d)
+      c[d] = cell(p[d], d);
+    return FacetTraits<D>::cell_hash(c, mask);
+  }
+  /// fn(bucket) for every cell that the box (lo[D], hi[D]) overlaps.
+  template <class Fn> void for_cells(const float* box, Fn&& fn) const
+  {
     std::int64_t r0[D], r1[D], c[D];
     for (int d = 0; d < D; ++d)
     {
-      r0[d] = cell(static_cast<double>(bx[d]), d);
-      r1[d] = cell(static_cast<double>(bx[D + d]), d);
+      r0[d] = cell(static_cast<double>(box[d]), d);
+      r1[d] = cell(static_cast<double>(box[D + d]), d);
     }
     std::copy(r0, r0 + D, c);
     while (true)
     {
-      fn(T::cell_hash(c, mask));
+      fn(FacetTraits<D>::cell_hash(c, mask));
       int d = D - 1;
       while (d >= 0 && c[d] == r1[d])
         c[d] = r0[d], --d;
@@ -222,15 +190,84 @@ template <int D> void PenaltyContact::rebuild(std::span<const double> x0, std::s
         break;
       ++c[d];
     }
-  };
-  bucket_off_.assign(table + 1, 0);
+  }
+};
+
+/// Each facet's box grown by the skin (2 D floats per facet, rounded
+/// outwards: the cheap test before the exact distance), binned on a hashed
+/// grid of cells as large as the largest grown box (so that a box overlaps
+/// at most 2 cells along each axis) by a two-pass counting sort: the
+/// facets of bucket k are bucket_facet[bucket_off[k] .. bucket_off[k + 1]).
+/// The cost is linear in the number of facets and nodes. x: the boundary
+/// nodes' positions, facet_bidx: the facets' boundary-node indices.
+template <int D>
+Grid<D> bin_facets(std::span<const double> x, std::span<const std::int32_t> facet_bidx, double skin,
+                   std::vector<float>& box, std::vector<std::int32_t>& bucket_off,
+                   std::vector<std::int32_t>& bucket_facet, std::vector<std::int32_t>& fill)
+{
+  constexpr int P = FacetTraits<D>::nodes;
+  const auto nb = static_cast<std::int32_t>(x.size() / D);
+  const auto nf = static_cast<std::int32_t>(facet_bidx.size() / P);
+  box.resize(2 * D * static_cast<std::size_t>(nf));
+  double ext = 0;
   for (std::int32_t t = 0; t < nf; ++t)
-    for_cells(t, [&](std::uint64_t k) { ++bucket_off_[k + 1]; });
-  std::partial_sum(bucket_off_.begin(), bucket_off_.end(), bucket_off_.begin());
-  bucket_facet_.resize(bucket_off_.back());
-  fill_.assign(bucket_off_.begin(), bucket_off_.end() - 1);
+    for (int d = 0; d < D; ++d)
+    {
+      double a = 1e300, b = -1e300;
+      for (int j = 0; j < P; ++j)
+      {
+        const double v = x[D * static_cast<std::size_t>(facet_bidx[P * t + j]) + d];
+        a = std::min(a, v);
+        b = std::max(b, v);
+      }
+      ext = std::max(ext, b - a);
+      box[2 * D * t + d] = std::nextafter(static_cast<float>(a - skin), -1e30f);
+      box[2 * D * t + D + d] = std::nextafter(static_cast<float>(b + skin), 1e30f);
+    }
+  Grid<D> grid;
+  grid.h = ext + 2 * skin;
+  // Cell indices count from the box of the boundary less one skin and one
+  // cell, so they are non-negative.
+  std::fill(grid.lo, grid.lo + D, 1e300);
+  for (std::int32_t i = 0; i < nb; ++i)
+    for (int d = 0; d < D; ++d)
+      grid.lo[d] = std::min(grid.lo[d], x[D * i + d]);
+  for (double& v : grid.lo)
+    v -= 2 * skin + grid.h;
+  // About two buckets per boundary node: an occupied cell holds several
+  // nodes, so collisions are rare and only add candidates the box test drops.
+  std::size_t table = 16;
+  while (table < 2 * static_cast<std::size_t>(nb))
+    table *= 2;
+  grid.mask = table - 1;
+  // The cells of a facet come from its stored (float) box: the same in
+  // both passes.
+  auto box_of = [&](std::int32_t t) { return &box[2 * D * static_cast<std::size_t>(t)]; };
+  bucket_off.assign(table + 1, 0);
   for (std::int32_t t = 0; t < nf; ++t)
-    for_cells(t, [&](std::uint64_t k) { bucket_facet_[fill_[k]++] = t; });
+    grid.for_cells(box_of(t), [&](std::uint64_t k) { ++bucket_off[k + 1]; });
+  std::partial_sum(bucket_off.begin(), bucket_off.end(), bucket_off.begin());
+  bucket_facet.resize(bucket_off.back());
+  fill.assign(bucket_off.begin(), bucket_off.end() - 1);
+  for (std::int32_t t = 0; t < nf; ++t)
+    grid.for_cells(box_of(t), [&](std::uint64_t k) { bucket_facet[fill[k]++] = t; });
+  return grid;
+}
+} // namespace
+
+template <int D> void PenaltyContact::rebuild(std::span<const double> x0, std::span<const double> u)
+{
+  using T = FacetTraits<D>;
+  constexpr int P = T::nodes;
+  ++stats_.rebuilds;
+  const auto nb = static_cast<std::int32_t>(node_.size());
+  x_build_.resize(D * static_cast<std::size_t>(nb));
+  for (std::int32_t i = 0; i < nb; ++i)
+    for (int d = 0; d < D; ++d)
+      x_build_[D * i + d] = x0[D * node_[i] + d] + u[D * node_[i] + d];
+  auto Xb = [&](std::int32_t bidx) { return &x_build_[D * static_cast<std::size_t>(bidx)]; };
+  const auto grid =
+      bin_facets<D>(x_build_, facet_bidx_, skin_, box_, bucket_off_, bucket_facet_, fill_);
 
   // Query every node's cell; keep pairs within the skin. The new list goes
   // into scratch arrays that are swapped with the old one afterwards: no
@@ -241,10 +278,7 @@ template <int D> void PenaltyContact::rebuild(std::span<const double> x0, std::s
   for (std::int32_t i = 0; i < nb; ++i)
   {
     const double* p = Xb(i);
-    std::int64_t c[D];
-    for (int d = 0; d < D; ++d)
-      c[d] = cell(p[d], d);
-    const auto key = T::cell_hash(c, mask);
+    const auto key = grid.bucket(p);
     local_.clear();
     // The float boxes are rounded outwards (one ulp) and compared with the
     // point in double: a coarse filter that never drops a pair within the skin.
@@ -303,14 +337,180 @@ double PenaltyContact::add_forces(std::span<const double> x0, std::span<const do
                    : add_forces_dim<2>(x0, u, f, dissipated);
 }
 
+namespace
+{
+/// Whether facets a and b (P nodes each) share a node.
+template <int P> bool share_a_node(const std::int32_t* a, const std::int32_t* b)
+{
+  return std::any_of(a, a + P, [b](std::int32_t n) { return std::find(b, b + P, n) != b + P; });
+}
+
+/// The facet a contactor node touches this step (-1: none) and how: its
+/// projection, the tangential traction carried over, and the parametric
+/// point where the slip of the step starts.
+template <int D> struct Choice
+{
+  std::int32_t facet = -1;
+  typename FacetTraits<D>::Geo q{};
+  typename FacetTraits<D>::Tau tau_old{};
+  typename FacetTraits<D>::Coords start{};
+};
+
+/// A node lies behind a facet: penetrating it (by less than half its size)...
+template <int D> bool penetrates(const typename FacetTraits<D>::Geo& q)
+{
+  using T = FacetTraits<D>;
+  return T::ok(q) && T::gap(q) < -1e-12 * T::size(q) && T::gap(q) > -0.5 * T::size(q);
+}
+
+/// ... and projecting onto it, within the slide tolerance.
+template <int D> bool behind(const typename FacetTraits<D>::Geo& q)
+{
+  using T = FacetTraits<D>;
+  return penetrates<D>(q) && T::inside(T::coords(q), slide_tolerance);
+}
+
+/// The rules of Figure 5 for one contactor node, whose current and previous
+/// positions geometry_of(facet) projects on the facet in its current and
+/// previous configurations; `cand` are the node's candidate facets, `tp`
+/// its facet of the previous step (-1: none) with traction `tau`:
+///  1. a contact of the previous step goes on while the node stays behind
+///     its facet and projects onto it;
+///  2. a node sliding off the edge of its facet passes, with its friction
+///     history, to a neighbouring facet that continues the surface smoothly
+///     (normals within 30 degrees) and that it lies behind; at a sharper
+///     (convex) corner it stays with its facet, the edge nodes taking the
+///     force, while it is still behind it;
+///  3. a new contact needs the node to have crossed the facet during the
+///     step, with the crossing point on the facet (the first crossed wins):
+///     a node that enters near a corner is pushed back through the face it
+///     crossed, not through a coplanar or neighbouring face. At the first
+///     call (bodies that start in contact) the least penetrated facet.
+template <int D, class GeometryOf>
+Choice<D> choose_facet(std::int32_t tp, std::span<const std::int32_t> cand,
+                       std::span<const std::int32_t> facet_nodes, const double* tau,
+                       bool first_call, GeometryOf&& geometry_of)
+{
+  using T = FacetTraits<D>;
+  using Geo = typename T::Geo;
+  constexpr int P = T::nodes;
+  auto nodes_of = [&](std::int32_t t) { return &facet_nodes[P * static_cast<std::size_t>(t)]; };
+  Choice<D> c;
+  if (tp >= 0)
+  {
+    const Geo qp = geometry_of(tp);
+    if (behind<D>(qp))
+      c.facet = tp, c.q = qp;
+    else
+    {
+      double best_depth = std::numeric_limits<double>::max();
+      for (const std::int32_t tk : cand)
+      {
+        if (tk == tp || !share_a_node<P>(nodes_of(tk), nodes_of(tp)))
+          continue;
+        const Geo qk = geometry_of(tk);
+        if (T::ok(qk) && T::ok(qp) && T::normal_cos(qk, qp) > 0.866 && behind<D>(qk) &&
+            -T::gap(qk) < best_depth)
+          c.facet = tk, c.q = qk, best_depth = -T::gap(qk);
+      }
+      if (c.facet < 0 && penetrates<D>(qp) && T::within_reach(T::coords(qp)))
+        c.facet = tp, c.q = qp;
+    }
+    if (c.facet >= 0)
+    {
+      std::copy_n(tau, T::tau_size, c.tau_old.begin());
+      c.start = T::coords_prev(c.q);
+      return c;
+    }
+  }
+  double first = std::numeric_limits<double>::max();
+  double best_depth = std::numeric_limits<double>::max();
+  for (const std::int32_t tk : cand)
+  {
+    const Geo qk = geometry_of(tk);
+    if (!behind<D>(qk))
+      continue;
+    if (first_call)
+    {
+      if (-T::gap(qk) < best_depth)
+        c.facet = tk, c.q = qk, best_depth = -T::gap(qk), c.start = T::coords(qk);
+      continue;
+    }
+    // crossed during the step: not behind the facet before, behind now
+    if (!T::ok_prev(qk) || T::gap_prev(qk) < -1e-12 * T::size_prev(qk))
+      continue;
+    const double gp = std::max(T::gap_prev(qk), 0.0);
+    const double t = gp / (gp - T::gap(qk));
+    const auto cn = T::coords(qk), cp = T::coords_prev(qk);
+    auto cross = cp;
+    for (std::size_t j = 0; j < cross.size(); ++j)
+      cross[j] = cp[j] + t * (cn[j] - cp[j]);
+    // The slip of the step is measured from the previous projection, as
+    // for a persistent contact: the friction force acts over the whole
+    // step in the time integration, so its work and the dissipation booked
+    // for it agree.
+    if (T::inside(cross, 1e-9) && t < first)
+      c.facet = tk, c.q = qk, first = t, c.start = cp;
+  }
+  return c;
+}
+
+/// The law on a contact: normal traction alpha_n times the penetration,
+/// the Coulomb stick/slip return of the tangential traction (stored in
+/// tau, its slip work added to `dissipated`), the stored energy added to
+/// `energy`, and the forces, on the tributary area A: f -= F on the
+/// contactor node, f -= -N_j F + lam_j n on the facet's nodes (weights of
+/// the projection point and a couple that makes the pair free of moment).
+/// now[j]: the current positions of the facet's nodes.
+template <int D>
+void apply_law(const Choice<D>& c, const ContactLaw& law, double A, std::int32_t contactor,
+               const double* xs, const std::int32_t* facet, const double (*now)[D],
+               std::span<double> f, double* tau_out, double& energy, double& dissipated)
+{
+  using T = FacetTraits<D>;
+  constexpr int P = T::nodes;
+  const auto& q = c.q;
+  const double g = T::gap(q);
+  const double p = law.normal_penalty * (-g); // normal traction, >= 0
+  typename T::Tau tau{};
+  if (law.tangential_penalty > 0)
+  {
+    const auto trial = T::trial(c.tau_old, q, c.start, law.tangential_penalty);
+    const double mag = T::norm(trial);
+    const double limit = law.friction * p;
+    if (mag > limit)
+    {
+      tau = T::cap(trial, mag, limit);
+      dissipated += T::slip_work(A, limit, mag, law.tangential_penalty);
+    }
+    else
+      tau = trial;
+  }
+  std::copy(tau.begin(), tau.end(), tau_out);
+  energy += A * 0.5 * p * (-g);
+  if (law.tangential_penalty > 0)
+    energy += T::spring_energy(A, tau, law.tangential_penalty);
+  // Force on the contactor node: normal push-out, friction against the slip.
+  const auto n = T::normal(q);
+  const auto tv = T::traction(tau, q);
+  double F[D], N[P], lam[P];
+  for (int d = 0; d < D; ++d)
+    F[d] = A * (p * n[d] - tv[d]);
+  T::distribute(q, xs, now, F, N, lam);
+  for (int d = 0; d < D; ++d)
+  {
+    f[D * static_cast<std::size_t>(contactor) + d] -= F[d];
+    for (int j = 0; j < P; ++j)
+      f[D * static_cast<std::size_t>(facet[j]) + d] -= -N[j] * F[d] + lam[j] * n[d];
+  }
+}
+} // namespace
+
 template <int D>
 double PenaltyContact::add_forces_dim(std::span<const double> x0, std::span<const double> u,
                                       std::span<double> f, double& dissipated)
 {
   using T = FacetTraits<D>;
-  using Geo = typename T::Geo;
-  using Coords = typename T::Coords;
-  using Tau = typename T::Tau;
   constexpr int P = T::nodes, S = T::tau_size;
   const auto nb = static_cast<std::int32_t>(node_.size());
   auto X = [&](std::int32_t n, double* out)
@@ -338,37 +538,21 @@ double PenaltyContact::add_forces_dim(std::span<const double> x0, std::span<cons
   std::int64_t active = 0;
   const std::size_t nk = cand_node_.size();
   std::size_t k0 = 0;
-  constexpr double slide_tolerance = 1e-3; // of the facet's size
-  // A node lies behind a facet: penetrating it (by less than half its size)
-  // and projecting onto it, within a parametric tolerance.
-  auto penetrates = [](const Geo& q)
-  { return T::ok(q) && T::gap(q) < -1e-12 * T::size(q) && T::gap(q) > -0.5 * T::size(q); };
-  auto behind = [&](const Geo& q)
-  { return penetrates(q) && T::inside(T::coords(q), slide_tolerance); };
   while (k0 < nk)
   {
     // The candidates of one contactor node; it contacts at most one facet.
-    // Following Figure 5, the node's current and previous positions are
-    // projected on the target in its current and previous configurations:
-    //  1. a contact of the previous step goes on while the node stays behind
-    //     its facet and projects onto it;
-    //  2. a node sliding off the edge of its facet passes, with its friction
-    //     history, to a neighbouring facet it lies behind;
-    //  3. a new contact needs the node to have crossed the facet during the
-    //     step, with the crossing point on the facet (the first crossed
-    //     wins): a node that enters near a corner is pushed back through the
-    //     face it crossed, not through a coplanar or neighbouring face.
     const std::int32_t i = cand_node_[k0];
     std::size_t k1 = k0;
     while (k1 < nk && cand_node_[k1] == i)
       ++k1;
+    const std::span<const std::int32_t> cand(&cand_facet_[k0], k1 - k0);
+    k0 = k1;
     const std::int32_t ns = node_[i];
     double* tau_i = &contact_tau_[S * static_cast<std::size_t>(i)];
     if (static_cast<std::size_t>(ns) < excluded_.size() && excluded_[ns])
     {
       contact_facet_[i] = -1;
       std::fill_n(tau_i, S, 0.0);
-      k0 = k1;
       continue;
     }
     double xs[D];
@@ -385,135 +569,21 @@ double PenaltyContact::add_forces_dim(std::span<const double> x0, std::span<cons
       }
       return T::project(xs, xs_p, now, prev);
     };
-    // The contact of the previous step (its facet), and the one chosen
-    // now: a facet index, -1 for none.
-    const std::int32_t tp = contact_facet_[i];
-    std::int32_t best = -1;
-    Tau tau_old{};
-    Coords start{}; // where the slip of this step starts
-    Geo q{};
-    if (tp >= 0)
-    {
-      const Geo qp = geometry_of(tp);
-      if (behind(qp))
-        best = tp, q = qp;
-      else
-      {
-        // Sliding off the edge of the facet: pass on to a neighbouring
-        // facet that continues the surface smoothly (normals within 30
-        // degrees); at a sharper (convex) corner stay with the facet, its
-        // edge nodes taking the force, while the node is still behind it.
-        double best_depth = std::numeric_limits<double>::max();
-        const std::int32_t* fp = &facet_[P * static_cast<std::size_t>(tp)];
-        for (std::size_t k = k0; k < k1; ++k)
-        {
-          const std::int32_t tk = cand_facet_[k];
-          const std::int32_t* fk = &facet_[P * static_cast<std::size_t>(tk)];
-          const bool adjacent = tk != tp && std::any_of(fk, fk + P,
-                                                        [&](std::int32_t n) {
-                                                          return std::find(fp, fp + P, n) != fp + P;
-                                                        });
-          if (!adjacent)
-            continue;
-          const Geo qk = geometry_of(tk);
-          if (T::ok(qk) && T::ok(qp) && T::normal_cos(qk, qp) > 0.866 && behind(qk) &&
-              -T::gap(qk) < best_depth)
-            best = tk, q = qk, best_depth = -T::gap(qk);
-        }
-        if (best < 0 && penetrates(qp) && T::within_reach(T::coords(qp)))
-          best = tp, q = qp;
-      }
-      if (best >= 0)
-      {
-        std::copy_n(tau_i, S, tau_old.begin());
-        start = T::coords_prev(q);
-      }
-    }
-    if (best < 0)
-    {
-      double first = std::numeric_limits<double>::max();
-      double best_depth = std::numeric_limits<double>::max();
-      for (std::size_t k = k0; k < k1; ++k)
-      {
-        const Geo qk = geometry_of(cand_facet_[k]);
-        if (!behind(qk))
-          continue;
-        if (first_call_)
-        {
-          // Bodies that start in contact: the least penetrated facet.
-          if (-T::gap(qk) < best_depth)
-            best = cand_facet_[k], q = qk, best_depth = -T::gap(qk), start = T::coords(qk);
-          continue;
-        }
-        // crossed during the step: not behind the facet before, behind now
-        if (!T::ok_prev(qk) || T::gap_prev(qk) < -1e-12 * T::size_prev(qk))
-          continue;
-        const double gp = std::max(T::gap_prev(qk), 0.0);
-        const double t = gp / (gp - T::gap(qk));
-        const Coords cn = T::coords(qk), cp = T::coords_prev(qk);
-        Coords cross;
-        for (std::size_t c = 0; c < cross.size(); ++c)
-          cross[c] = cp[c] + t * (cn[c] - cp[c]);
-        // The slip of the step is measured from the previous projection, as
-        // for a persistent contact: the friction force acts over the whole
-        // step in the time integration, so its work and the dissipation
-        // booked for it agree.
-        if (T::inside(cross, 1e-9) && t < first)
-          best = cand_facet_[k], q = qk, first = t, start = cp;
-      }
-    }
-    k0 = k1;
-    contact_facet_[i] = best;
-    if (best < 0)
+    const auto c =
+        choose_facet<D>(contact_facet_[i], cand, facet_, tau_i, first_call_, geometry_of);
+    contact_facet_[i] = c.facet;
+    if (c.facet < 0)
     {
       std::fill_n(tau_i, S, 0.0);
       continue;
     }
-    const std::int32_t t = best;
-    const ContactLaw& law = laws_[pair_law_[node_body_[i] * num_bodies_ + facet_body_[t]]];
-    const double A = node_area_[i];
-    const double g = T::gap(q);
-    const double p = law.normal_penalty * (-g); // normal traction, >= 0
-    Tau tau{};
-    if (law.tangential_penalty > 0)
-    {
-      // Stick/slip return: the elastic predictor capped at mu p, the work of
-      // the slip dissipated.
-      const Tau trial = T::trial(tau_old, q, start, law.tangential_penalty);
-      const double mag = T::norm(trial);
-      const double limit = law.friction * p;
-      if (mag > limit)
-      {
-        tau = T::cap(trial, mag, limit);
-        dissipated += T::slip_work(A, limit, mag, law.tangential_penalty);
-      }
-      else
-        tau = trial;
-    }
-    std::copy(tau.begin(), tau.end(), tau_i);
-    ++active;
-    energy += A * 0.5 * p * (-g);
-    if (law.tangential_penalty > 0)
-      energy += T::spring_energy(A, tau, law.tangential_penalty);
-    // Force on the contactor node: normal push-out, friction against the slip.
-    const auto n = T::normal(q);
-    const auto tv = T::traction(tau, q);
-    double F[D];
-    for (int d = 0; d < D; ++d)
-      F[d] = A * (p * n[d] - tv[d]);
-    // The facet takes -F at the projection point (weights N) plus normal
-    // forces lam_j n that make the pair free of moment.
-    double now[P][D], N[P], lam[P];
-    const std::int32_t* ft = &facet_[P * static_cast<std::size_t>(t)];
+    const std::int32_t* ft = &facet_[P * static_cast<std::size_t>(c.facet)];
+    double now[P][D];
     for (int j = 0; j < P; ++j)
       X(ft[j], now[j]);
-    T::distribute(q, xs, now, F, N, lam);
-    for (int d = 0; d < D; ++d)
-    {
-      f[D * static_cast<std::size_t>(ns) + d] -= F[d];
-      for (int j = 0; j < P; ++j)
-        f[D * static_cast<std::size_t>(ft[j]) + d] -= -N[j] * F[d] + lam[j] * n[d];
-    }
+    const ContactLaw& law = laws_[pair_law_[node_body_[i] * num_bodies_ + facet_body_[c.facet]]];
+    apply_law<D>(c, law, node_area_[i], ns, xs, ft, now, f, tau_i, energy, dissipated);
+    ++active;
   }
   stats_.active = active;
   for (std::int32_t j = 0; j < nb; ++j)
