@@ -4,7 +4,6 @@
 #include "common.h"
 
 #include "contact/penalty_contact.h"
-#include "contact/penalty_contact_3d.h"
 #include "element/block_schedule.h"
 #include "element/solid3d.h"
 #include "element/tri3_plane_stress.h"
@@ -431,15 +430,11 @@ struct ContactCheckerboard::Impl
   std::vector<double> x, u, f;
   std::vector<std::int32_t> node_body;
   std::int64_t boundary_nodes = 0;
-  contact::PenaltyContact2D contact2;
-  contact::PenaltyContact3D contact3;
+  contact::PenaltyContact contact;
   double dissipated = 0;
   std::int64_t toggle = 0;
 
-  const contact::ContactStats& stats() const
-  {
-    return dim == 2 ? contact2.stats() : contact3.stats();
-  }
+  const contact::ContactStats& stats() const { return contact.stats(); }
 };
 
 ContactCheckerboard::ContactCheckerboard(int dim, std::int64_t boundary_nodes) : impl_(new Impl)
@@ -493,16 +488,9 @@ ContactCheckerboard::ContactCheckerboard(int dim, std::int64_t boundary_nodes) :
   const auto surface = mesh::extract_surface(dim, cells, offsets, types, thickness, nn);
   const std::vector<contact::ContactLaw> laws = {{1e5, 1e5, 0.3}};
   const std::vector<std::int32_t> pairs = {-1, 0, 0, -1};
-  if (dim == 2)
-  {
-    d.contact2.build(surface.segments, d.node_body, surface.segment_thickness, d.x, 2, laws, pairs);
-    d.boundary_nodes = static_cast<std::int64_t>(surface.segments.nodes.size());
-  }
-  else
-  {
-    d.contact3.build(surface.faces, d.node_body, d.x, 2, laws, pairs);
-    d.boundary_nodes = static_cast<std::int64_t>(surface.faces.nodes.size());
-  }
+  d.contact.build(surface, d.node_body, d.x, 2, laws, pairs);
+  d.boundary_nodes = static_cast<std::int64_t>(dim == 2 ? surface.segments.nodes.size()
+                                                        : surface.faces.nodes.size());
   d.u.assign(d.x.size(), 0.0);
   d.f.assign(d.x.size(), 0.0);
   // Press the squares or cubes of body 1 into their neighbours so that the
@@ -526,10 +514,7 @@ void ContactCheckerboard::move()
 void ContactCheckerboard::step()
 {
   auto& d = *impl_;
-  if (d.dim == 2)
-    d.contact2.add_forces(d.x, d.u, d.f, d.dissipated);
-  else
-    d.contact3.add_forces(d.x, d.u, d.f, d.dissipated);
+  d.contact.add_forces(d.x, d.u, d.f, d.dissipated);
   benchmark::DoNotOptimize(d.f.data());
 }
 
@@ -550,7 +535,7 @@ std::int64_t ContactCheckerboard::active() const
 
 std::size_t ContactCheckerboard::memory_bytes() const
 {
-  return impl_->dim == 2 ? impl_->contact2.memory_bytes() : impl_->contact3.memory_bytes();
+  return impl_->contact.memory_bytes();
 }
 
 // ---------------------------------------------------------------------------

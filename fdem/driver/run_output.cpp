@@ -407,10 +407,10 @@ void add_topology_json(nlohmann::json& j, const solver::ExplicitSolver& solver)
                              {"softening", b.softening},
                              {"failed", b.failed}};
              });
-  if (solver.has_contact())
-    j["contact"] = {{"candidates", solver.contact_stats().candidates},
-                    {"active", solver.contact_stats().active},
-                    {"rebuilds", solver.contact_stats().rebuilds}};
+  if (!solver.contact().empty())
+    j["contact"] = {{"candidates", solver.contact().stats().candidates},
+                    {"active", solver.contact().stats().active},
+                    {"rebuilds", solver.contact().stats().rebuilds}};
   if (solver.forms_cracks())
   {
     const auto& c = solver.crack_stats();
