@@ -6,6 +6,7 @@ add_library(fdem
   driver/run.cpp
   driver/run_output.cpp
   element/block_schedule.cpp
+  element/failure_band.cpp
   element/solid3d.cpp
   element/tri3_plane_stress.cpp
   io/atomic_file.cpp
