@@ -27,7 +27,6 @@ add_library(fdem
   contact/penalty_contact_3d.cpp
   contact/cohesive_law.cpp
   contact/bonded_interface.cpp
-  contact/bonded_interface_3d.cpp
   solver/explicit_solver.cpp
 )
 add_library(fdem::fdem ALIAS fdem)

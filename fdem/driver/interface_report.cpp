@@ -56,10 +56,11 @@ std::vector<InterfaceReport> interface_reports(const model::Model& model,
     body_e[body[c]] = std::min(body_e[body[c]], smallest_modulus(s, dim));
     body_t[body[c]] = s.thickness;
   }
-  auto fill = [&](const auto& bonds, std::span<const double> area)
   {
+    const auto& bonds = solver.bonds();
     const auto iface = bonds.bond_interface();
     const auto nodes = bonds.bond_nodes();
+    const auto area = bonds.bond_area();
     const auto& cracked = bonds.initially_cracked();
     std::vector<std::vector<double>> spacing(out.size());
     for (std::size_t i = 0; i < iface.size(); ++i)
@@ -76,11 +77,7 @@ std::vector<InterfaceReport> interface_reports(const model::Model& model,
       out[k].initially_cracked = k < cracked.size() ? cracked[k] : 0;
       out[k].spacing = median(spacing[k]);
     }
-  };
-  if (dim == 3)
-    fill(solver.bonds_3d(), solver.bonds_3d().bond_area());
-  else
-    fill(solver.bonds(), solver.bonds().bond_area());
+  }
   for (std::size_t k = 0; k < out.size(); ++k)
   {
     const auto& sp = model.interfaces[k];

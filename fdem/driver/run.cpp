@@ -149,14 +149,7 @@ RunSummary run(const model::Model& model, const RunOptions& options)
   solver::ExplicitSolver solver(model, options.threads);
   // The bonds as found at t = 0 (topology changes may move them later).
   const auto interfaces = interface_reports(model, solver);
-  // The bonded interfaces of the model's dimension (the 2D and 3D sets have
-  // the same interface).
-  auto with_bonds = [&solver](auto&& fn)
-  {
-    if (solver.dim() == 3)
-      return fn(solver.bonds_3d());
-    return fn(solver.bonds());
-  };
+  const auto& bonds = solver.bonds();
   std::filesystem::create_directories(options.out_dir);
   // Remove the results of an earlier run so that nothing stale looks current.
   for (const char* f : {"results.xdmf", "results_bonds.xdmf", "results.h5", "history.csv",
@@ -209,19 +202,15 @@ RunSummary run(const model::Model& model, const RunOptions& options)
     // the fracture energy of each bonded interface.
     std::string e = "step,time,dt,kinetic,strain,contact,dissipated,external_work,energy_error,"
                     "damping,friction,fracture,topology,plastic,abrupt_release";
-    with_bonds(
-        [&](const auto& bonds)
-        {
-          std::vector<std::string> seen;
-          for (std::size_t k = 0; k < bonds.num_interfaces(); ++k)
-          {
-            std::string name = csv_name(bonds.name(k));
-            if (std::find(seen.begin(), seen.end(), name) != seen.end())
-              name += fmt::format("#{}", k);
-            seen.push_back(name);
-            e += ",fracture." + name;
-          }
-        });
+    std::vector<std::string> seen;
+    for (std::size_t k = 0; k < bonds.num_interfaces(); ++k)
+    {
+      std::string name = csv_name(bonds.name(k));
+      if (std::find(seen.begin(), seen.end(), name) != seen.end())
+        name += fmt::format("#{}", k);
+      seen.push_back(name);
+      e += ",fracture." + name;
+    }
     energy.write(e + "\n");
   }
 
@@ -324,29 +313,26 @@ RunSummary run(const model::Model& model, const RunOptions& options)
       cell_a.assign(frag.begin(), frag.end());
       xdmf.cell_scalar("fragment", cell_a);
     }
-    with_bonds(
-        [&](const auto& b)
-        {
-          if (b.empty())
-            return;
-          // The bond map: every bond at its node's current position.
-          const int gd = solver.dim();
-          const auto bn = b.bond_nodes();
-          std::vector<double> xb(gd * bn.size()), iface(bn.size()), mix(bn.size());
-          for (std::size_t i = 0; i < bn.size(); ++i)
-          {
-            for (int d = 0; d < gd; ++d)
-              xb[gd * i + d] = solver.coordinates()[gd * bn[i] + d] + u_n[gd * bn[i] + d];
-            iface[i] = b.bond_interface()[i];
-            mix[i] = std::min(b.mixity()[i], 1e6);
-          }
-          xdmf.begin_point_frame(solver.station_time(), solver.station_step(), xb, gd);
-          xdmf.point_scalar("damage", b.damage());
-          xdmf.point_scalar("normal_opening", b.normal_opening());
-          xdmf.point_scalar("shear_opening", b.shear_opening());
-          xdmf.point_scalar("mode_mixity", mix);
-          xdmf.point_scalar("interface", iface);
-        });
+    if (!bonds.empty())
+    {
+      // The bond map: every bond at its node's current position.
+      const int gd = solver.dim();
+      const auto bn = bonds.bond_nodes();
+      std::vector<double> xb(gd * bn.size()), iface(bn.size()), mix(bn.size());
+      for (std::size_t i = 0; i < bn.size(); ++i)
+      {
+        for (int d = 0; d < gd; ++d)
+          xb[gd * i + d] = solver.coordinates()[gd * bn[i] + d] + u_n[gd * bn[i] + d];
+        iface[i] = bonds.bond_interface()[i];
+        mix[i] = std::min(bonds.mixity()[i], 1e6);
+      }
+      xdmf.begin_point_frame(solver.station_time(), solver.station_step(), xb, gd);
+      xdmf.point_scalar("damage", bonds.damage());
+      xdmf.point_scalar("normal_opening", bonds.normal_opening());
+      xdmf.point_scalar("shear_opening", bonds.shear_opening());
+      xdmf.point_scalar("mode_mixity", mix);
+      xdmf.point_scalar("interface", iface);
+    }
     xdmf.end_frame();
     ++sum.frames;
     return true;
@@ -362,12 +348,8 @@ RunSummary run(const model::Model& model, const RunOptions& options)
         solver.station_step(), solver.station_time(), solver.last_dt(), e.kinetic, e.strain,
         e.contact, e.dissipated, e.external_work, e.error(), e.damping, e.friction, e.fracture,
         e.topology, e.plastic, e.abrupt_release);
-    with_bonds(
-        [&](const auto& b)
-        {
-          for (const double d : b.dissipated())
-            erow += fmt::format(",{:.12g}", d);
-        });
+    for (const double d : bonds.dissipated())
+      erow += fmt::format(",{:.12g}", d);
     energy.write(erow + "\n");
     std::string row = fmt::format("{},{:.12g}", solver.station_step(), solver.station_time());
     const auto a = solver.acceleration();
@@ -580,17 +562,12 @@ RunSummary run(const model::Model& model, const RunOptions& options)
   j["history_rows"] = sum.history_rows;
   j["memory_bytes"] = solver.memory_bytes();
   j["critical_element"] = solver.stable_step().cell;
-  with_bonds(
-      [&](const auto& bonds)
-      {
-        if (bonds.empty())
-          return;
-        const auto& b = bonds.stats();
-        j["bonds"] = {{"total", b.bonds},
-                      {"intact", b.intact},
-                      {"softening", b.softening},
-                      {"failed", b.failed}};
-      });
+  if (!bonds.empty())
+  {
+    const auto& b = bonds.stats();
+    j["bonds"] = {
+        {"total", b.bonds}, {"intact", b.intact}, {"softening", b.softening}, {"failed", b.failed}};
+  }
   for (const auto& r : interfaces)
   {
     nlohmann::json ji = {{"name", r.name},   {"transition", r.transition},

@@ -98,20 +98,8 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   // Bonds are found once, on the undeformed mesh; topology changes keep them.
   if (!model.interfaces.empty())
   {
-    std::vector<std::int64_t> found;
-    if (dim_ == 3)
-      found = bonds3_.build(
-          mesh::extract_boundary_faces(cells_, cell_offsets_, cell_types_, num_nodes()), node_body_,
-          x_, model.interfaces);
-    else
-    {
-      const auto boundary = mesh::extract_boundary(cells_, num_nodes());
-      std::vector<double> seg_t(boundary.segment_cell.size());
-      for (std::size_t s = 0; s < seg_t.size(); ++s)
-        seg_t[s] = model.sections[section_[boundary.segment_cell[s]]].thickness;
-      found = bonds_.build(boundary, node_body_, seg_t, x_, model.interfaces);
-    }
-    const auto& cracked = dim_ == 3 ? bonds3_.initially_cracked() : bonds_.initially_cracked();
+    const auto found = bonds_.build(surface(), node_body_, x_, model.interfaces);
+    const auto& cracked = bonds_.initially_cracked();
     for (std::size_t k = 0; k < found.size(); ++k)
       if (found[k] == 0)
         throw InputError(fmt::format(
@@ -124,16 +112,11 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
         throw InputError(fmt::format("{}: interfaces[{}].initial_crack lies on none of the "
                                      "interface's bonds",
                                      model.file, k));
+    bond_omega2_ = bonds_.max_omega_squared(node_masses());
     if (dim_ == 3)
-    {
-      bond_omega2_ = bonds3_.max_omega_squared(node_masses());
-      contact3_.set_excluded_nodes(bonds3_.bonded_nodes());
-    }
+      contact3_.set_excluded_nodes(bonds_.bonded_nodes());
     else
-    {
-      bond_omega2_ = bonds_.max_omega_squared(node_masses());
       contact_.set_excluded_nodes(bonds_.bonded_nodes());
-    }
     update_stable_step();
   }
   check_initial_step();
@@ -269,6 +252,14 @@ void ExplicitSolver::rebuild_mesh_data()
   ++mesh_version_;
 }
 
+mesh::Surface ExplicitSolver::surface() const
+{
+  std::vector<double> thickness(section_.size());
+  for (std::size_t c = 0; c < thickness.size(); ++c)
+    thickness[c] = model_.sections[section_[c]].thickness;
+  return mesh::extract_surface(dim_, cells_, cell_offsets_, cell_types_, thickness, num_nodes());
+}
+
 std::vector<double> ExplicitSolver::node_masses() const
 {
   std::vector<double> m(mass_.size() / dim_);
@@ -400,8 +391,6 @@ void ExplicitSolver::step(double t_stop)
         stored += contact3_.add_forces(x_, u_, f_, friction);
       if (!bonds_.empty())
         stored += bonds_.add_forces(x_, u_, f_, fracture);
-      if (!bonds3_.empty())
-        stored += bonds3_.add_forces(x_, u_, f_, fracture);
       energy_.contact = stored;
       if (first)
       {
@@ -1093,20 +1082,13 @@ void ExplicitSolver::apply_topology_change(const mesh::TopologyChange& change)
   section_ = std::move(sec);
   body_ = std::move(body);
   rebuild_mesh_data();
-  if (!bonds3_.empty())
-  {
-    const auto faces = mesh::extract_boundary_faces(cells_, cell_offsets_, cell_types_,
-                                                    static_cast<std::int32_t>(x_.size() / 3));
-    bonds3_.remap(faces, x_, old_nodes, change.new_nodes);
-    contact3_.set_excluded_nodes(bonds3_.bonded_nodes());
-    bond_omega2_ = bonds3_.max_omega_squared(node_masses());
-    update_stable_step();
-  }
   if (!bonds_.empty())
   {
-    const auto boundary = mesh::extract_boundary(cells_, static_cast<std::int32_t>(x_.size() / 2));
-    bonds_.remap(boundary, x_, old_nodes, change.new_nodes);
-    contact_.set_excluded_nodes(bonds_.bonded_nodes());
+    bonds_.remap(surface(), x_, old_nodes, change.new_nodes);
+    if (dim_ == 3)
+      contact3_.set_excluded_nodes(bonds_.bonded_nodes());
+    else
+      contact_.set_excluded_nodes(bonds_.bonded_nodes());
     bond_omega2_ = bonds_.max_omega_squared(node_masses());
     update_stable_step();
   }
@@ -1200,10 +1182,10 @@ double ExplicitSolver::total_mass() const
 std::size_t ExplicitSolver::memory_bytes() const
 {
   auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
-  return bonds_.memory_bytes() + bonds3_.memory_bytes() + contact_.memory_bytes() +
-         contact3_.memory_bytes() + b(body_) + b(node_body_) + b(x_) + b(cells_) + b(section_) +
-         b(u_) + b(v_) + b(a_) + b(f_) + b(mass_) + b(minv_) + b(load_prev_) + b(react_prev_) +
-         b(slots_) + b(cell_offsets_) + b(cell_types_) + active_->memory_bytes();
+  return bonds_.memory_bytes() + contact_.memory_bytes() + contact3_.memory_bytes() + b(body_) +
+         b(node_body_) + b(x_) + b(cells_) + b(section_) + b(u_) + b(v_) + b(a_) + b(f_) +
+         b(mass_) + b(minv_) + b(load_prev_) + b(react_prev_) + b(slots_) + b(cell_offsets_) +
+         b(cell_types_) + active_->memory_bytes();
 }
 
 } // namespace fdem::solver

@@ -2,7 +2,7 @@
 /// Central differences with variable time steps and lumped mass, paper
 /// eqs (8)-(13), with the energy audit of every step.
 
-#include "contact/bonded_interface_3d.h"
+#include "contact/bonded_interface.h"
 #include "contact/penalty_contact.h"
 #include "contact/penalty_contact_3d.h"
 #include "element/solid3d.h"
@@ -108,8 +108,7 @@ public:
     return dim_ == 3 ? contact3_.stats() : contact_.stats();
   }
   bool has_contact() const { return !contact_.empty() || !contact3_.empty(); }
-  const contact::BondedInterfaces2D& bonds() const { return bonds_; }
-  const contact::BondedInterfaces3D& bonds_3d() const { return bonds3_; }
+  const contact::BondedInterfaces& bonds() const { return bonds_; }
   /// Empty, or why a material return mapping failed (element, stress):
   /// the run cannot go on.
   const std::string& material_failure() const
@@ -217,6 +216,9 @@ private:
   /// or not finite, or more than max_expected_steps steps to the end.
   void check_initial_step() const;
   std::vector<double> node_masses() const;
+  /// The boundary of the current mesh (mesh::extract_surface; 2D segments
+  /// with their cell's thickness).
+  mesh::Surface surface() const;
   /// The next step: the user's (bounded by the stable step when checked) or
   /// the safety factor times the stable step.
   double planned_dt() const;
@@ -234,8 +236,7 @@ private:
   std::vector<std::int32_t> node_body_;    ///< body per node
   contact::PenaltyContact2D contact_;
   contact::PenaltyContact3D contact3_;
-  contact::BondedInterfaces2D bonds_;
-  contact::BondedInterfaces3D bonds3_;
+  contact::BondedInterfaces bonds_;
   double bond_omega2_ = 0;    ///< squared frequency the bonds add (stable step)
   double contact_omega2_ = 0; ///< squared frequency contact adds (stable step)
   double element_dt_ = 0;     ///< the elements' stable step alone

@@ -1,9 +1,9 @@
-// Bonded interfaces in 3D (contact/bonded_interface_3d.h): node-to-face
+// Bonded interfaces in 3D (contact/bonded_interface.h): node-to-face
 // bonds between two stacked boxes with non-matching meshes (wedges below,
 // hexahedra above), found at t = 0; conservation laws, stress transfer and
 // the fracture energy dissipated to failure. No solver: the displacements
 // are prescribed.
-#include "contact/bonded_interface_3d.h"
+#include "contact/bonded_interface.h"
 #include "mesh/bodies.h"
 #include "mesh/mesh.h"
 
@@ -38,7 +38,7 @@ struct Stack
 {
   mesh::Mesh m;
   std::vector<std::int32_t> node_body;
-  mesh::BoundaryFaces faces;
+  mesh::Surface surface;
   std::int32_t num_nodes() const { return m.num_nodes(); }
   std::span<const double> x0() const { return m.x; }
   bool on_interface(std::int32_t n) const { return std::abs(m.x[3 * n + 2] - hb) < 1e-12; }
@@ -56,7 +56,7 @@ Stack make_stack()
   for (std::int32_t c = 0; c < s.m.num_cells(); ++c)
     for (auto n : s.m.cell(c))
       s.node_body[n] = body_of_cell[c];
-  s.faces = mesh::extract_boundary_faces(s.m.cells, s.m.offsets(), s.m.types(), s.m.num_nodes());
+  s.surface = mesh::extract_surface(3, s.m.cells, s.m.offsets(), s.m.types(), {}, s.m.num_nodes());
   return s;
 }
 
@@ -121,7 +121,7 @@ std::array<double, 3> force_on(const Stack& s, const std::vector<double>& f, std
   return r;
 }
 
-double total_area(const contact::BondedInterfaces3D& b)
+double total_area(const contact::BondedInterfaces& b)
 {
   double a = 0;
   for (double v : b.bond_area())
@@ -136,10 +136,11 @@ double total_area(const contact::BondedInterfaces3D& b)
 TEST(BondedInterfaces3D, FindsEveryNodeOfANonMatchingInterface)
 {
   const auto s = make_stack();
-  contact::BondedInterfaces3D b;
-  const auto found = b.build(s.faces, s.node_body, s.x0(), {spec()});
+  contact::BondedInterfaces b;
+  const auto found = b.build(s.surface, s.node_body, s.x0(), {spec()});
   ASSERT_EQ(found.size(), 1u);
   EXPECT_EQ(found[0], 6 * 6 + 5 * 5);
+  EXPECT_EQ(b.dim(), 3);
   EXPECT_EQ(b.num_interfaces(), 1u);
   EXPECT_EQ(b.name(0), "ply 0 / ply 1");
   EXPECT_EQ(b.initially_cracked(), std::vector<std::int64_t>{0});
@@ -155,7 +156,7 @@ TEST(BondedInterfaces3D, FindsEveryNodeOfANonMatchingInterface)
     EXPECT_TRUE(s.on_interface(n)) << "node " << n;
     for (int j = 0; j < 3; ++j)
     {
-      const std::int32_t t = b.bond_triangles()[3 * i + j];
+      const std::int32_t t = b.bond_facets()[3 * i + j];
       EXPECT_NE(s.node_body[t], s.node_body[n]);
       EXPECT_TRUE(s.on_interface(t));
     }
@@ -199,8 +200,8 @@ TEST(BondedInterfaces3D, RigidMotionsLoadNoBond)
       rigid_motion(s, {-1, 0.5, 0.2}, 2.5, {0, 0, 0})};
   for (std::size_t k = 0; k < motions.size(); ++k)
   {
-    contact::BondedInterfaces3D b;
-    b.build(s.faces, s.node_body, s.x0(), {spec()});
+    contact::BondedInterfaces b;
+    b.build(s.surface, s.node_body, s.x0(), {spec()});
     std::vector<double> f(s.m.x.size(), 0.0);
     double dissipated = 0;
     const double e = b.add_forces(s.x0(), motions[k], f, dissipated);
@@ -240,8 +241,8 @@ TEST(BondedInterfaces3D, ConservesLinearAndAngularMomentum)
                {"transition, rotated", true, 0.05, 1.1}};
   for (const auto& c : cases)
   {
-    contact::BondedInterfaces3D b;
-    b.build(s.faces, s.node_body, s.x0(), {spec(c.transition)});
+    contact::BondedInterfaces b;
+    b.build(s.surface, s.node_body, s.x0(), {spec(c.transition)});
     auto u = rigid_motion(s, {0.3, -1, 0.4}, c.angle, {0.1, 0.2, -0.3});
     std::uniform_real_distribution<double> dist(-c.amplitude, c.amplitude);
     for (double& v : u)
@@ -296,8 +297,8 @@ TEST(BondedInterfaces3D, TransfersAUniformStress)
                {"shear", {delta * c, delta * si, 0}, 0, delta}};
   for (const auto& k : cases)
   {
-    contact::BondedInterfaces3D b;
-    b.build(s.faces, s.node_body, s.x0(), {spec()});
+    contact::BondedInterfaces b;
+    b.build(s.surface, s.node_body, s.x0(), {spec()});
     const auto u = move_top(s, k.d);
     std::vector<double> f(s.m.x.size(), 0.0);
     double dissipated = 0;
@@ -349,8 +350,8 @@ TEST(BondedInterfaces3D, DissipatesTheFractureEnergyToFailure)
     const double phi = k.beta >= 1e29 ? 0.5 * std::numbers::pi : std::atan(k.beta);
     const std::array<double, 3> dir = {std::sin(phi) * std::cos(th), std::sin(phi) * std::sin(th),
                                        std::cos(phi)};
-    contact::BondedInterfaces3D b;
-    b.build(s.faces, s.node_body, s.x0(), {spec()});
+    contact::BondedInterfaces b;
+    b.build(s.surface, s.node_body, s.x0(), {spec()});
     const int steps = 200;
     const double to = 1.05 * m.final;
     double dissipated = 0, work = 0, e = 0, fprev = 0;
@@ -396,8 +397,8 @@ TEST(BondedInterfaces3D, InitialCrackCarriesNothing)
     for (std::int32_t n = 0; n < s.num_nodes(); ++n)
       if (s.on_interface(n) && s.m.x[3 * n] < x_crack)
         cracked.push_back(n);
-    contact::BondedInterfaces3D b;
-    b.build(s.faces, s.node_body, s.x0(), {spec(false, cracked)});
+    contact::BondedInterfaces b;
+    b.build(s.surface, s.node_body, s.x0(), {spec(false, cracked)});
     EXPECT_EQ(b.initially_cracked()[0], static_cast<std::int64_t>(cracked.size()));
     double intact_area = 0;
     for (std::size_t i = 0; i < b.bond_nodes().size(); ++i)
@@ -439,14 +440,14 @@ TEST(BondedInterfaces3D, RenumberNodesKeepsTheForces)
 {
   const auto s = make_stack();
   const std::int32_t nn = s.num_nodes();
-  contact::BondedInterfaces3D b;
-  b.build(s.faces, s.node_body, s.x0(), {spec()});
+  contact::BondedInterfaces b;
+  b.build(s.surface, s.node_body, s.x0(), {spec()});
   std::vector<double> u(s.m.x.size());
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> dist(-3e-4, 3e-4);
   for (double& v : u)
     v = dist(rng);
-  contact::BondedInterfaces3D b2 = b;
+  contact::BondedInterfaces b2 = b;
   std::vector<double> f(u.size(), 0.0);
   double dissipated = 0;
   const double e = b.add_forces(s.x0(), u, f, dissipated);

@@ -268,7 +268,7 @@ Run3d run_dcb_3d(const Dcb3dSpec& s)
 
   const auto start = std::chrono::steady_clock::now();
   solver::ExplicitSolver solver(model, 1);
-  const auto& bonds = solver.bonds_3d();
+  const auto& bonds = solver.bonds();
   r.bonds = static_cast<std::int64_t>(bonds.bond_nodes().size());
   r.initially_cracked = bonds.initially_cracked().at(0);
   std::vector<std::uint8_t> cracked_at_start(bonds.bond_nodes().size());
