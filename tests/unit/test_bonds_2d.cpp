@@ -144,6 +144,8 @@ TEST(BondedInterfaces2D, FindsEveryNodeOfANonMatchingInterface)
   const double A = lx * thickness;
   EXPECT_NEAR(area[0], 0.5 * A, 1e-12 * A);
   EXPECT_NEAR(area[1], 0.5 * A, 1e-12 * A);
+  std::printf("bonded area error: %.3e, %.3e relative\n", std::abs(2 * area[0] / A - 1),
+              std::abs(2 * area[1] / A - 1));
   EXPECT_EQ(b.stats().bonds, 11);
   EXPECT_EQ(b.stats().intact, 11);
   EXPECT_EQ(b.stats().failed, 0);
