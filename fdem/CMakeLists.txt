@@ -28,7 +28,6 @@ add_library(fdem
   contact/penalty_contact.cpp
   contact/cohesive_law.cpp
   contact/bonded_interface.cpp
-  contact/bonded_interface_3d.cpp
   solver/explicit_solver.cpp
   solver/topology.cpp
 )

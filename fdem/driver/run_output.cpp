@@ -34,12 +34,9 @@ bool has_field(const model::Model& m, const char* name)
   return std::find(m.output.fields.begin(), m.output.fields.end(), name) != m.output.fields.end();
 }
 
-/// fn(bonds) on the bonded interfaces of the model's dimension (the 2D and
-/// 3D sets have the same interface).
+/// fn(bonds) on the model's bonded interfaces (one set in 2D and 3D).
 template <class Fn> decltype(auto) with_bonds(const solver::ExplicitSolver& solver, Fn&& fn)
 {
-  if (solver.dim() == 3)
-    return fn(solver.bonds_3d());
   return fn(solver.bonds());
 }
 
