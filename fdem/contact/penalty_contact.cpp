@@ -345,137 +345,30 @@ template <int P> bool share_a_node(const std::int32_t* a, const std::int32_t* b)
   return std::any_of(a, a + P, [b](std::int32_t n) { return std::find(b, b + P, n) != b + P; });
 }
 
-/// The facet a contactor node touches this step (-1: none) and how: its
-/// projection, the tangential traction carried over, and the parametric
-/// point where the slip of the step starts.
-template <int D> struct Choice
-{
-  std::int32_t facet = -1;
-  typename FacetTraits<D>::Geo q{};
-  typename FacetTraits<D>::Tau tau_old{};
-  typename FacetTraits<D>::Coords start{};
-};
-
-/// A node lies behind a facet: penetrating it (by less than half its size)...
-template <int D> bool penetrates(const typename FacetTraits<D>::Geo& q)
-{
-  using T = FacetTraits<D>;
-  return T::ok(q) && T::gap(q) < -1e-12 * T::size(q) && T::gap(q) > -0.5 * T::size(q);
-}
-
-/// ... and projecting onto it, within the slide tolerance.
-template <int D> bool behind(const typename FacetTraits<D>::Geo& q)
-{
-  using T = FacetTraits<D>;
-  return penetrates<D>(q) && T::inside(T::coords(q), slide_tolerance);
-}
-
-/// The rules of Figure 5 for one contactor node, whose current and previous
-/// positions geometry_of(facet) projects on the facet in its current and
-/// previous configurations; `cand` are the node's candidate facets, `tp`
-/// its facet of the previous step (-1: none) with traction `tau`:
-///  1. a contact of the previous step goes on while the node stays behind
-///     its facet and projects onto it;
-///  2. a node sliding off the edge of its facet passes, with its friction
-///     history, to a neighbouring facet that continues the surface smoothly
-///     (normals within 30 degrees) and that it lies behind; at a sharper
-///     (convex) corner it stays with its facet, the edge nodes taking the
-///     force, while it is still behind it;
-///  3. a new contact needs the node to have crossed the facet during the
-///     step, with the crossing point on the facet (the first crossed wins):
-///     a node that enters near a corner is pushed back through the face it
-///     crossed, not through a coplanar or neighbouring face. At the first
-///     call (bodies that start in contact) the least penetrated facet.
-template <int D, class GeometryOf>
-Choice<D> choose_facet(std::int32_t tp, std::span<const std::int32_t> cand,
-                       std::span<const std::int32_t> facet_nodes, const double* tau,
-                       bool first_call, GeometryOf&& geometry_of)
-{
-  using T = FacetTraits<D>;
-  using Geo = typename T::Geo;
-  constexpr int P = T::nodes;
-  auto nodes_of = [&](std::int32_t t) { return &facet_nodes[P * static_cast<std::size_t>(t)]; };
-  Choice<D> c;
-  if (tp >= 0)
-  {
-    const Geo qp = geometry_of(tp);
-    if (behind<D>(qp))
-      c.facet = tp, c.q = qp;
-    else
-    {
-      double best_depth = std::numeric_limits<double>::max();
-      for (const std::int32_t tk : cand)
-      {
-        if (tk == tp || !share_a_node<P>(nodes_of(tk), nodes_of(tp)))
-          continue;
-        const Geo qk = geometry_of(tk);
-        if (T::ok(qk) && T::ok(qp) && T::normal_cos(qk, qp) > 0.866 && behind<D>(qk) &&
-            -T::gap(qk) < best_depth)
-          c.facet = tk, c.q = qk, best_depth = -T::gap(qk);
-      }
-      if (c.facet < 0 && penetrates<D>(qp) && T::within_reach(T::coords(qp)))
-        c.facet = tp, c.q = qp;
-    }
-    if (c.facet >= 0)
-    {
-      std::copy_n(tau, T::tau_size, c.tau_old.begin());
-      c.start = T::coords_prev(c.q);
-      return c;
-    }
-  }
-  double first = std::numeric_limits<double>::max();
-  double best_depth = std::numeric_limits<double>::max();
-  for (const std::int32_t tk : cand)
-  {
-    const Geo qk = geometry_of(tk);
-    if (!behind<D>(qk))
-      continue;
-    if (first_call)
-    {
-      if (-T::gap(qk) < best_depth)
-        c.facet = tk, c.q = qk, best_depth = -T::gap(qk), c.start = T::coords(qk);
-      continue;
-    }
-    // crossed during the step: not behind the facet before, behind now
-    if (!T::ok_prev(qk) || T::gap_prev(qk) < -1e-12 * T::size_prev(qk))
-      continue;
-    const double gp = std::max(T::gap_prev(qk), 0.0);
-    const double t = gp / (gp - T::gap(qk));
-    const auto cn = T::coords(qk), cp = T::coords_prev(qk);
-    auto cross = cp;
-    for (std::size_t j = 0; j < cross.size(); ++j)
-      cross[j] = cp[j] + t * (cn[j] - cp[j]);
-    // The slip of the step is measured from the previous projection, as
-    // for a persistent contact: the friction force acts over the whole
-    // step in the time integration, so its work and the dissipation booked
-    // for it agree.
-    if (T::inside(cross, 1e-9) && t < first)
-      c.facet = tk, c.q = qk, first = t, c.start = cp;
-  }
-  return c;
-}
-
 /// The law on a contact: normal traction alpha_n times the penetration,
-/// the Coulomb stick/slip return of the tangential traction (stored in
-/// tau, its slip work added to `dissipated`), the stored energy added to
-/// `energy`, and the forces, on the tributary area A: f -= F on the
-/// contactor node, f -= -N_j F + lam_j n on the facet's nodes (weights of
-/// the projection point and a couple that makes the pair free of moment).
-/// now[j]: the current positions of the facet's nodes.
+/// the Coulomb stick/slip return of the tangential traction (the elastic
+/// predictor from tau_old and the slip since `start`, capped at mu p; the
+/// new traction stored in tau_out, the work of the slip added to
+/// `dissipated`), the stored energy added to `energy`, and the forces on
+/// the tributary area A: f -= F on the contactor node, f -= -N_j F +
+/// lam_j n on the facet's nodes (the weights of the projection point and a
+/// couple that makes the pair free of moment). now[j]: the current
+/// positions of the facet's nodes.
 template <int D>
-void apply_law(const Choice<D>& c, const ContactLaw& law, double A, std::int32_t contactor,
-               const double* xs, const std::int32_t* facet, const double (*now)[D],
-               std::span<double> f, double* tau_out, double& energy, double& dissipated)
+void apply_law(const typename FacetTraits<D>::Geo& q, const typename FacetTraits<D>::Tau& tau_old,
+               const typename FacetTraits<D>::Coords& start, const ContactLaw& law, double A,
+               std::int32_t contactor, const double* xs, const std::int32_t* facet,
+               const double (*now)[D], std::span<double> f, double* tau_out, double& energy,
+               double& dissipated)
 {
   using T = FacetTraits<D>;
   constexpr int P = T::nodes;
-  const auto& q = c.q;
   const double g = T::gap(q);
   const double p = law.normal_penalty * (-g); // normal traction, >= 0
   typename T::Tau tau{};
   if (law.tangential_penalty > 0)
   {
-    const auto trial = T::trial(c.tau_old, q, c.start, law.tangential_penalty);
+    const auto trial = T::trial(tau_old, q, start, law.tangential_penalty);
     const double mag = T::norm(trial);
     const double limit = law.friction * p;
     if (mag > limit)
@@ -511,6 +404,9 @@ double PenaltyContact::add_forces_dim(std::span<const double> x0, std::span<cons
                                       std::span<double> f, double& dissipated)
 {
   using T = FacetTraits<D>;
+  using Geo = typename T::Geo;
+  using Coords = typename T::Coords;
+  using Tau = typename T::Tau;
   constexpr int P = T::nodes, S = T::tau_size;
   const auto nb = static_cast<std::int32_t>(node_.size());
   auto X = [&](std::int32_t n, double* out)
@@ -538,21 +434,38 @@ double PenaltyContact::add_forces_dim(std::span<const double> x0, std::span<cons
   std::int64_t active = 0;
   const std::size_t nk = cand_node_.size();
   std::size_t k0 = 0;
+  // A node lies behind a facet: penetrating it (by less than half its size)
+  // and projecting onto it, within the slide tolerance.
+  auto penetrates = [](const Geo& q)
+  { return T::ok(q) && T::gap(q) < -1e-12 * T::size(q) && T::gap(q) > -0.5 * T::size(q); };
+  auto behind = [&](const Geo& q)
+  { return penetrates(q) && T::inside(T::coords(q), slide_tolerance); };
   while (k0 < nk)
   {
     // The candidates of one contactor node; it contacts at most one facet.
+    // Following Figure 5, the node's current and previous positions are
+    // projected on the target in its current and previous configurations:
+    //  1. a contact of the previous step goes on while the node stays behind
+    //     its facet and projects onto it;
+    //  2. a node sliding off the edge of its facet passes, with its friction
+    //     history, to a neighbouring facet it lies behind;
+    //  3. a new contact needs the node to have crossed the facet during the
+    //     step, with the crossing point on the facet (the first crossed
+    //     wins): a node that enters near a corner is pushed back through the
+    //     face it crossed, not through a coplanar or neighbouring face.
+    // (One function for the loop body: split into functions, the rules ran
+    // 10-20% slower in BM_contact.)
     const std::int32_t i = cand_node_[k0];
     std::size_t k1 = k0;
     while (k1 < nk && cand_node_[k1] == i)
       ++k1;
-    const std::span<const std::int32_t> cand(&cand_facet_[k0], k1 - k0);
-    k0 = k1;
     const std::int32_t ns = node_[i];
     double* tau_i = &contact_tau_[S * static_cast<std::size_t>(i)];
     if (static_cast<std::size_t>(ns) < excluded_.size() && excluded_[ns])
     {
       contact_facet_[i] = -1;
       std::fill_n(tau_i, S, 0.0);
+      k0 = k1;
       continue;
     }
     double xs[D];
@@ -569,20 +482,92 @@ double PenaltyContact::add_forces_dim(std::span<const double> x0, std::span<cons
       }
       return T::project(xs, xs_p, now, prev);
     };
-    const auto c =
-        choose_facet<D>(contact_facet_[i], cand, facet_, tau_i, first_call_, geometry_of);
-    contact_facet_[i] = c.facet;
-    if (c.facet < 0)
+    // The contact of the previous step (its facet), and the one chosen
+    // now: a facet index, -1 for none.
+    const std::int32_t tp = contact_facet_[i];
+    std::int32_t best = -1;
+    Tau tau_old{};
+    Coords start{}; // where the slip of this step starts
+    Geo q{};
+    if (tp >= 0)
+    {
+      const Geo qp = geometry_of(tp);
+      if (behind(qp))
+        best = tp, q = qp;
+      else
+      {
+        // Sliding off the edge of the facet: pass on to a neighbouring
+        // facet that continues the surface smoothly (normals within 30
+        // degrees); at a sharper (convex) corner stay with the facet, its
+        // edge nodes taking the force, while the node is still behind it.
+        double best_depth = std::numeric_limits<double>::max();
+        const std::int32_t* fp = &facet_[P * static_cast<std::size_t>(tp)];
+        for (std::size_t k = k0; k < k1; ++k)
+        {
+          const std::int32_t tk = cand_facet_[k];
+          if (tk == tp || !share_a_node<P>(&facet_[P * static_cast<std::size_t>(tk)], fp))
+            continue;
+          const Geo qk = geometry_of(tk);
+          if (T::ok(qk) && T::ok(qp) && T::normal_cos(qk, qp) > 0.866 && behind(qk) &&
+              -T::gap(qk) < best_depth)
+            best = tk, q = qk, best_depth = -T::gap(qk);
+        }
+        if (best < 0 && penetrates(qp) && T::within_reach(T::coords(qp)))
+          best = tp, q = qp;
+      }
+      if (best >= 0)
+      {
+        std::copy_n(tau_i, S, tau_old.begin());
+        start = T::coords_prev(q);
+      }
+    }
+    if (best < 0)
+    {
+      double first = std::numeric_limits<double>::max();
+      double best_depth = std::numeric_limits<double>::max();
+      for (std::size_t k = k0; k < k1; ++k)
+      {
+        const Geo qk = geometry_of(cand_facet_[k]);
+        if (!behind(qk))
+          continue;
+        if (first_call_)
+        {
+          // Bodies that start in contact: the least penetrated facet.
+          if (-T::gap(qk) < best_depth)
+            best = cand_facet_[k], q = qk, best_depth = -T::gap(qk), start = T::coords(qk);
+          continue;
+        }
+        // crossed during the step: not behind the facet before, behind now
+        if (!T::ok_prev(qk) || T::gap_prev(qk) < -1e-12 * T::size_prev(qk))
+          continue;
+        const double gp = std::max(T::gap_prev(qk), 0.0);
+        const double t = gp / (gp - T::gap(qk));
+        const Coords cn = T::coords(qk), cp = T::coords_prev(qk);
+        Coords cross;
+        for (std::size_t c = 0; c < cross.size(); ++c)
+          cross[c] = cp[c] + t * (cn[c] - cp[c]);
+        // The slip of the step is measured from the previous projection, as
+        // for a persistent contact: the friction force acts over the whole
+        // step in the time integration, so its work and the dissipation
+        // booked for it agree.
+        if (T::inside(cross, 1e-9) && t < first)
+          best = cand_facet_[k], q = qk, first = t, start = cp;
+      }
+    }
+    k0 = k1;
+    contact_facet_[i] = best;
+    if (best < 0)
     {
       std::fill_n(tau_i, S, 0.0);
       continue;
     }
-    const std::int32_t* ft = &facet_[P * static_cast<std::size_t>(c.facet)];
+    const std::int32_t* ft = &facet_[P * static_cast<std::size_t>(best)];
     double now[P][D];
     for (int j = 0; j < P; ++j)
       X(ft[j], now[j]);
-    const ContactLaw& law = laws_[pair_law_[node_body_[i] * num_bodies_ + facet_body_[c.facet]]];
-    apply_law<D>(c, law, node_area_[i], ns, xs, ft, now, f, tau_i, energy, dissipated);
+    const ContactLaw& law = laws_[pair_law_[node_body_[i] * num_bodies_ + facet_body_[best]]];
+    apply_law<D>(q, tau_old, start, law, node_area_[i], ns, xs, ft, now, f, tau_i, energy,
+                 dissipated);
     ++active;
   }
   stats_.active = active;
