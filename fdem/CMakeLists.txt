@@ -4,6 +4,7 @@ add_library(fdem
   driver/cfc_filter.cpp
   driver/interface_report.cpp
   driver/run.cpp
+  driver/run_output.cpp
   element/block_schedule.cpp
   element/failure_band.cpp
   element/law_registry.cpp
@@ -28,10 +29,8 @@ add_library(fdem
   mesh/crack_former.cpp
   mesh/crack_former_3d.cpp
   contact/penalty_contact.cpp
-  contact/penalty_contact_3d.cpp
   contact/cohesive_law.cpp
   contact/bonded_interface.cpp
-  contact/bonded_interface_3d.cpp
   solver/explicit_solver.cpp
   solver/topology.cpp
 )

@@ -2,9 +2,8 @@
 /// Central differences with variable time steps and lumped mass, paper
 /// eqs (8)-(13), with the energy audit of every step.
 
-#include "contact/bonded_interface_3d.h"
+#include "contact/bonded_interface.h"
 #include "contact/penalty_contact.h"
-#include "contact/penalty_contact_3d.h"
 #include "element/solid3d.h"
 #include "element/tri3_plane_stress.h"
 #include "model/model.h"
@@ -103,16 +102,10 @@ public:
   const element::Solid3D& solids() const { return solids_; }
   /// The material history of the element set (material/law.h).
   const element::MaterialState& material_state() const { return material_; }
-  const contact::PenaltyContact2D& contact() const { return contact_; }
-  const contact::PenaltyContact3D& contact_3d() const { return contact3_; }
-  /// The counters of the contact in use (2D or 3D).
-  const contact::ContactStats& contact_stats() const
-  {
-    return dim_ == 3 ? contact3_.stats() : contact_.stats();
-  }
-  bool has_contact() const { return !contact_.empty() || !contact3_.empty(); }
-  const contact::BondedInterfaces2D& bonds() const { return bonds_; }
-  const contact::BondedInterfaces3D& bonds_3d() const { return bonds3_; }
+  /// Contact between the bodies (empty without [[contact]]), 2D or 3D.
+  const contact::PenaltyContact& contact() const { return contact_; }
+  /// The bonded interfaces (empty without [[interfaces]]), 2D or 3D.
+  const contact::BondedInterfaces& bonds() const { return bonds_; }
   /// Empty, or why a material return mapping failed (element, stress):
   /// the run cannot go on.
   const std::string& material_failure() const
@@ -212,6 +205,9 @@ private:
   /// or not finite, or more than max_expected_steps steps to the end.
   void check_initial_step() const;
   std::vector<double> node_masses() const;
+  /// The boundary of the current mesh (mesh::extract_surface; 2D segments
+  /// with their cell's thickness).
+  mesh::Surface surface() const;
   /// The next step: the user's (bounded by the stable step when checked) or
   /// the safety factor times the stable step.
   double planned_dt() const;
@@ -227,10 +223,8 @@ private:
   std::vector<std::int32_t> section_;      ///< per cell
   std::vector<std::int32_t> body_;         ///< body per cell
   std::vector<std::int32_t> node_body_;    ///< body per node
-  contact::PenaltyContact2D contact_;
-  contact::PenaltyContact3D contact3_;
-  contact::BondedInterfaces2D bonds_;
-  contact::BondedInterfaces3D bonds3_;
+  contact::PenaltyContact contact_;
+  contact::BondedInterfaces bonds_;
   double bond_omega2_ = 0;    ///< squared frequency the bonds add (stable step)
   double contact_omega2_ = 0; ///< squared frequency contact adds (stable step)
   double element_dt_ = 0;     ///< the elements' stable step alone
