@@ -403,8 +403,7 @@ double Elements::stable_dt() const
 void Elements::add_forces(std::span<const double> u, std::span<double> f, bool energy)
 {
   double slot = 0;
-  impl_->set().add_internal_forces(impl_->state, u, f, energy, std::span<double>(&slot, 1), {},
-                                   {});
+  impl_->set().add_internal_forces(impl_->state, u, f, energy, std::span<double>(&slot, 1), {}, {});
 }
 
 std::int32_t Elements::size() const
