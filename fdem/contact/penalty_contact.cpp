@@ -151,6 +151,15 @@ void PenaltyContact::renumber_nodes(std::span<const std::int32_t> new_node)
 
 namespace
 {
+/// Whether facet f (P nodes) has node n.
+template <int P> bool has_node(const std::int32_t* f, std::int32_t n)
+{
+  bool found = false;
+  for (int j = 0; j < P; ++j)
+    found = found || f[j] == n;
+  return found;
+}
+
 /// The hashed grid of the broad phase: cells of size h counted from lo
 /// (non-negative indices), hashed into a table of mask + 1 buckets.
 template <int D> struct Grid
@@ -294,7 +303,7 @@ template <int D> void PenaltyContact::rebuild(std::span<const double> x0, std::s
       if (pair_law_[node_body_[i] * num_bodies_ + facet_body_[t]] < 0)
         continue;
       const std::int32_t* bi = &facet_bidx_[P * static_cast<std::size_t>(t)];
-      if (std::find(bi, bi + P, i) != bi + P)
+      if (has_node<P>(bi, i))
         continue;
       if (T::distance2(p, Xb(bi[0]), Xb(bi[1]), Xb(bi[P - 1])) > skin2)
         continue;
@@ -342,7 +351,7 @@ namespace
 /// Whether facets a and b (P nodes each) share a node.
 template <int P> bool share_a_node(const std::int32_t* a, const std::int32_t* b)
 {
-  return std::any_of(a, a + P, [b](std::int32_t n) { return std::find(b, b + P, n) != b + P; });
+  return std::any_of(a, a + P, [b](std::int32_t n) { return has_node<P>(b, n); });
 }
 
 /// The law on a contact: normal traction alpha_n times the penetration,
