@@ -6,6 +6,7 @@ add_library(fdem
   driver/run.cpp
   driver/run_output.cpp
   element/block_schedule.cpp
+  element/element_set.cpp
   element/failure_band.cpp
   element/law_registry.cpp
   element/solid3d.cpp

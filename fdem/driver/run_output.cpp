@@ -240,12 +240,7 @@ void RunOutput::write_strain_stress()
   const auto nc = static_cast<std::size_t>(solver_.element_set().size());
   eps_.resize(nv * nc);
   sig_.resize(nv * nc);
-  if (three_d)
-    solver_.solids().strain_stress(u_n_, eps_, sig_);
-  else if (solver_.elements().has_failure())
-    solver_.elements().strain_stress(solver_.material_state(), u_n_, eps_, sig_);
-  else
-    solver_.elements().strain_stress(u_n_, eps_, sig_);
+  solver_.element_set().strain_stress(solver_.material_state(), u_n_, eps_, sig_);
   auto write = [&](const char* name, const std::vector<double>& v)
   {
     if (three_d)
@@ -261,36 +256,30 @@ void RunOutput::write_strain_stress()
 
 void RunOutput::write_failure()
 {
-  const auto nc = static_cast<std::size_t>(solver_.element_set().size());
-  if (solver_.dim() == 3 && solver_.solids().has_failure())
+  const auto& set = solver_.element_set();
+  if (!set.has_failure())
+    return;
+  // Per cell: the softening (3D: the mean of its points), failed (3D: when
+  // all its points have failed), the mode of its first yield.
+  const auto nc = static_cast<std::size_t>(set.size());
+  const auto& st = solver_.material_state();
+  cell_a_.assign(nc, 0.0);
+  cell_b_.assign(nc, 0.0);
+  cell_c_.assign(nc, 0.0);
+  set.cell_failure(st, cell_a_, cell_b_, cell_c_);
+  xdmf_.cell_scalar("softening", cell_a_);
+  xdmf_.cell_scalar("failed", cell_b_);
+  xdmf_.cell_scalar("failure_mode", cell_c_);
+  if (solver_.dim() == 2)
   {
-    // The mean softening of a cell's points, failed when all have failed,
-    // the mode of its first yield.
-    cell_a_.assign(nc, 0.0);
-    cell_b_.assign(nc, 0.0);
-    cell_c_.assign(nc, 0.0);
-    solver_.solids().cell_failure(solver_.material_state(), cell_a_, cell_b_, cell_c_);
-    xdmf_.cell_scalar("softening", cell_a_);
-    xdmf_.cell_scalar("failed", cell_b_);
-    xdmf_.cell_scalar("failure_mode", cell_c_);
-  }
-  if (solver_.elements().has_failure())
-  {
-    const auto& st = solver_.material_state();
-    cell_a_.assign(nc, 0.0);
-    cell_b_.assign(nc, 0.0);
-    cell_c_.assign(nc, 0.0);
+    // One point per triangle: its inelastic strain, tensor components.
     cell_t_.assign(3 * nc, 0.0);
-    solver_.elements().cell_failure(st, cell_a_, cell_b_, cell_c_);
     for (std::size_t c = 0; c < nc; ++c)
     {
       cell_t_[3 * c] = st.strain[3 * c];
       cell_t_[3 * c + 1] = st.strain[3 * c + 1];
       cell_t_[3 * c + 2] = 0.5 * st.strain[3 * c + 2];
     }
-    xdmf_.cell_scalar("softening", cell_a_);
-    xdmf_.cell_scalar("failed", cell_b_);
-    xdmf_.cell_scalar("failure_mode", cell_c_);
     xdmf_.cell_tensor("plastic_strain_ply", cell_t_);
   }
 }
@@ -333,8 +322,7 @@ bool RunOutput::write_frame()
   {
     mesh_id_ =
         solver_.dim() == 2
-            ? xdmf_.write_mesh(solver_.coordinates(), solver_.elements().connectivity(),
-                               solver_.elements().section_of_cell())
+            ? xdmf_.write_mesh(solver_.coordinates(), solver_.cells(), solver_.cell_section())
             : xdmf_.write_mesh(solver_.coordinates(), 3, solver_.cells(), solver_.cell_offsets(),
                                solver_.cell_types(), solver_.cell_section());
     mesh_version_ = solver_.mesh_version();

@@ -1123,7 +1123,8 @@ void Solid3D::strain_stress(std::span<const double> u, std::span<double> strain,
 
 std::size_t Solid3D::memory_bytes() const
 {
-  std::size_t b = ctab_.capacity() * sizeof(double) + volume_.capacity() * sizeof(double);
+  std::size_t b = ctab_.capacity() * sizeof(double) + volume_.capacity() * sizeof(double) +
+                  prev_first_.capacity() * sizeof(std::int64_t);
   for (const auto& g : groups_)
     b += (g.cell.capacity() + g.conn.capacity() + g.section.capacity()) * sizeof(std::int32_t) +
          g.geom.capacity() * sizeof(double) + g.schedule.memory_bytes();

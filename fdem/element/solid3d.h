@@ -61,6 +61,11 @@ public:
              std::span<const std::int32_t> section_of_cell, std::span<const Section> sections,
              const std::string& source, bool finite = true,
              std::int32_t block_size = default_block_size, bool affine_wedges = true);
+  /// The same through the ElementSet interface (mesh.dim == 3). It keeps
+  /// the point layout of the build before (first_points()) for
+  /// inherit_failure_state.
+  void build(const CellMesh& mesh, std::span<const Section> sections, const std::string& source,
+             bool finite) override;
   bool finite() const { return finite_; }
 
   int dim() const override { return 3; }
@@ -68,7 +73,7 @@ public:
   std::int32_t num_nodes() const { return num_nodes_; }
   const std::vector<Section>& sections() const { return sections_; }
   /// Volume of cell c (sum of the integration weights).
-  double volume(std::int32_t c) const { return volume_[c]; }
+  double volume(std::int32_t c) const override { return volume_[c]; }
 
   /// The material state per integration point (see below): point q of
   /// element e of group g is gp_offset(g) + e * ngp + q; the inelastic
@@ -92,6 +97,13 @@ public:
   /// weighted mean over its integration points).
   void strain_stress(std::span<const double> u, std::span<double> strain,
                      std::span<double> stress) const;
+  /// The ElementSet form: the same (the state is not used: the stress is
+  /// the elastic stress of the total strain, also in failed cells).
+  void strain_stress(const MaterialState&, std::span<const double> u, std::span<double> strain,
+                     std::span<double> stress) const override
+  {
+    strain_stress(u, strain, stress);
+  }
   /// Element stiffness (small strain) of cell c, (3n)^2 row-major with dofs
   /// node-major (x, y, z of node 0, then node 1, ...), and its nodes.
   void element_stiffness(std::int32_t c, std::vector<double>& k,
@@ -99,19 +111,23 @@ public:
   std::size_t memory_bytes() const override;
 
   /// True when some section has a failure model (material/law.h).
-  bool has_failure() const { return has_failure_; }
+  bool has_failure() const override { return has_failure_; }
   /// The name of the failure law, null without one.
-  const char* law_name() const;
+  const char* law_name() const override;
   /// Per cell: 0 intact, else the fraction of its points that yielded
   /// (softening) ... 1 when every point has failed; failed: 1 when every
   /// point has failed (no stress), 2 when the cell is cracked (set_cracked);
   /// and the mode of its first onset.
   void cell_failure(const MaterialState& st, std::span<double> softening, std::span<double> failed,
-                    std::span<double> mode) const;
+                    std::span<double> mode) const override;
   /// The crack through failed cell c is open (its faces separated): its
   /// points become elastic again about the inelastic strain they have now
   /// (frozen: the cell is stress-free at this instant), failed = 2.
   void set_cracked(MaterialState& st, std::int32_t c) const;
+  void set_cracked(MaterialState& st, std::int32_t c, std::span<const double>) const override
+  {
+    set_cracked(st, c);
+  }
   /// Carry the material state over a rebuild that kept every cell (node
   /// separation: the same cells, types and order): st = old.
   void inherit_failure_state(MaterialState& st, const MaterialState& old) const;
@@ -126,6 +142,11 @@ public:
   void inherit_failure_state(MaterialState& st, const MaterialState& old,
                              std::span<const std::int64_t> old_first,
                              std::span<const std::int32_t> parent) const;
+  /// The ElementSet form: with an identity parent over the same cells (node
+  /// separation) a copy, else the form above with the point layout of the
+  /// previous build(CellMesh).
+  void inherit_failure_state(MaterialState& st, const MaterialState& old,
+                             std::span<const std::int32_t> parent) const override;
   /// Band width l_c of cell c for a mode (see docs/design.md), mm.
   double band_width(std::int32_t c, material::FailureMode mode) const
   {
@@ -160,6 +181,9 @@ private:
   std::size_t state_points() const;
 
   bool has_failure_ = false;
+  /// first_points() of the build before the last build(CellMesh) (with a
+  /// failure law), for inherit_failure_state after a topology change.
+  std::vector<std::int64_t> prev_first_;
   std::vector<material::PlyAxes3D> axes_; ///< per section
   std::shared_ptr<const SolidLaw> law_;   ///< the sections' failure law
   std::vector<double> lc_;                ///< per cell, fibre and matrix

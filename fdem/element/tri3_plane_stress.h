@@ -42,6 +42,9 @@ public:
              std::span<const std::int32_t> section_of_cell, std::span<const Section> sections,
              const std::string& source, bool finite = true,
              std::int32_t block_size = default_block_size);
+  /// The same through the ElementSet interface (mesh.dim == 2).
+  void build(const CellMesh& mesh, std::span<const Section> sections, const std::string& source,
+             bool finite) override;
   bool finite() const { return finite_; }
 
   int dim() const override { return 2; }
@@ -51,7 +54,7 @@ public:
   std::span<const std::int32_t> section_of_cell() const { return section_; }
   const std::vector<Section>& sections() const { return sections_; }
   const BlockSchedule& schedule() const { return schedule_; }
-  double volume(std::int32_t e) const { return geom_[5 * e + 4]; }
+  double volume(std::int32_t e) const override { return geom_[5 * e + 4]; }
 
   /// One point per element: material::FailureMode, the inelastic strain
   /// [11, 22, 12] in ply axes and the law's history (material/law.h).
@@ -68,9 +71,9 @@ public:
                            std::span<double> release_slot = {}) const override;
 
   /// True when some section has a failure model.
-  bool has_failure() const { return has_failure_; }
+  bool has_failure() const override { return has_failure_; }
   /// The name of the failure law (material/law.h), null without one.
-  const char* law_name() const;
+  const char* law_name() const override;
   /// Band width l_c of element e for a mode (see SectionFailure), mm.
   double band_width(std::int32_t e,
                     material::FailureMode mode = material::FailureMode::matrix) const
@@ -81,17 +84,17 @@ public:
   /// takes the state of element parent[e] of old (-1: a fresh state), with
   /// the law's history made right for its own band width.
   void inherit_failure_state(MaterialState& st, const MaterialState& old,
-                             std::span<const std::int32_t> parent) const;
+                             std::span<const std::int32_t> parent) const override;
   /// Per cell, as Solid3D::cell_failure: the softening fraction (1 once
   /// failed), failed (0, 1, 2) and the mode.
   void cell_failure(const MaterialState& st, std::span<double> softening, std::span<double> failed,
-                    std::span<double> mode) const;
+                    std::span<double> mode) const override;
 
   /// A failed element whose crack has opened (mesh/crack_former.h) becomes
   /// elastic again, stress-free at that instant: about its inelastic strain
   /// (small strain) or about its configuration at that instant (finite
   /// strain, see MaterialState::crack_slot). The crack now carries the opening.
-  void set_cracked(MaterialState& st, std::int32_t e, std::span<const double> u) const;
+  void set_cracked(MaterialState& st, std::int32_t e, std::span<const double> u) const override;
 
   /// Smallest det F = det(I + du/dX) over the elements, and where (cell may
   /// be null): an element is inverted when it is <= 0.
@@ -110,8 +113,9 @@ public:
 
   /// Green-Lagrange strain (tensor components xx, yy, xy) and Cauchy
   /// stress (xx, yy, xy) per cell, with the material state (a failure law).
+  /// (Without a failure law the state is not used.)
   void strain_stress(const MaterialState& st, std::span<const double> u, std::span<double> strain,
-                     std::span<double> stress) const;
+                     std::span<double> stress) const override;
   /// The same for a set without a failure law.
   void strain_stress(std::span<const double> u, std::span<double> strain,
                      std::span<double> stress) const;

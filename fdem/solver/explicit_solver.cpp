@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numbers>
 #include <numeric>
 #include <unordered_map>
@@ -42,8 +43,8 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   {
     cell_offsets_ = model.mesh.offsets();
     cell_types_ = model.mesh.types();
-    active_ = &solids_;
   }
+  set_ = element::ElementSet::make(dim_);
   section_ = model.section_of_cell;
   body_ = model.body_of_cell;
   body_.resize(section_.size(), 0);
@@ -121,7 +122,7 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
         e = std::max(e, std::abs(q));
       for (const double q : sec.C)
         e = std::max(e, std::abs(q));
-      ev += e * (dim_ == 3 ? solids_.volume(c) : elements_.volume(c));
+      ev += e * set_->volume(c);
     }
     energy_.roundoff = std::numeric_limits<double>::epsilon() * ev;
   }
@@ -132,8 +133,8 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   {
     std::vector<double> f0(u_.size(), 0.0), u0(u_.size(), 0.0);
     double friction0 = 0, stored0 = 0;
-    auto c = contact_;
-    stored0 += c.add_forces(x_, u0, f0, friction0);
+    const auto c = std::make_unique<contact::PenaltyContact>(contact_);
+    stored0 += c->add_forces(x_, u0, f0, friction0);
     if (stored0 > energy_.roundoff)
       throw InputError(fmt::format(
           "{}: the bodies overlap at t = 0: their contacts store {:.4g} N mm before anything "
@@ -150,18 +151,28 @@ ExplicitSolver::ExplicitSolver(const model::Model& model, int threads)
   energy_.peak = k0;
 }
 
+const element::Tri3PlaneStress& ExplicitSolver::elements() const
+{
+  if (const auto* t = dynamic_cast<const element::Tri3PlaneStress*>(set_.get()))
+    return *t;
+  throw std::logic_error("ExplicitSolver::elements: the model is 3D (use solids())");
+}
+
+const element::Solid3D& ExplicitSolver::solids() const
+{
+  if (const auto* s = dynamic_cast<const element::Solid3D*>(set_.get()))
+    return *s;
+  throw std::logic_error("ExplicitSolver::solids: the model is 2D (use elements())");
+}
+
 void ExplicitSolver::rebuild_mesh_data()
 {
-  if (dim_ == 2)
-    elements_.build(x_, cells_, section_, model_.sections, model_.mesh.source,
-                    model_.finite_strain);
-  else
-    solids_.build(x_, cells_, cell_offsets_, cell_types_, section_, model_.sections,
-                  model_.mesh.source, model_.finite_strain);
-  material_ = active_->initial_state();
+  set_->build({dim_, x_, cells_, cell_offsets_, cell_types_, section_}, model_.sections,
+              model_.mesh.source, model_.finite_strain);
+  material_ = set_->initial_state();
   const std::size_t nn = x_.size() / dim_;
   std::vector<double> m(nn, 0.0);
-  active_->add_lumped_mass(m);
+  set_->add_lumped_mass(m);
   mass_.resize(dim_ * nn);
   minv_.resize(dim_ * nn);
   for (std::size_t n = 0; n < nn; ++n)
@@ -223,7 +234,7 @@ std::vector<double> ExplicitSolver::node_masses() const
 
 void ExplicitSolver::update_stable_step()
 {
-  stable_ = active_->stable_time_step(x_);
+  stable_ = set_->stable_time_step(x_);
   // Contact and bond springs stiffen the nodes: omega^2 = omega_e^2 + omega_c^2,
   // contact first, then the bonds.
   element_dt_ = stable_.dt;
@@ -327,7 +338,7 @@ void ExplicitSolver::step(double t_stop)
 #pragma omp parallel num_threads(threads_) if (threads_ > 1)
   {
     // Internal forces and the strain energy at u_n (per-thread slots).
-    active_->add_internal_forces(material_, u_, f_, true, s_strain, s_plastic, s_release);
+    set_->add_internal_forces(material_, u_, f_, true, s_strain, s_plastic, s_release);
 
 #pragma omp single
     {
@@ -491,7 +502,7 @@ void ExplicitSolver::split_cell_at_centroid(std::int32_t c)
     std::vector<std::int32_t> parent(section_.size());
     std::iota(parent.begin(), parent.end(), 0);
     parent[parent.size() - 2] = parent[parent.size() - 1] = c;
-    elements_.inherit_failure_state(material_, old_state, parent);
+    set_->inherit_failure_state(material_, old_state, parent);
   }
   choose_dt();
   double ke_after = 0;
@@ -512,8 +523,7 @@ double ExplicitSolver::nodal_kinetic_energy() const
 
 void ExplicitSolver::form_cracks()
 {
-  const auto plan = dim_ == 3 ? topology_.plan(solids_, material_, section_, mesh_version_)
-                              : topology_.plan(elements_, material_, section_, u_, mesh_version_);
+  const auto plan = topology_.plan(*set_, material_, section_, u_, mesh_version_);
   if (!plan.empty())
     form_cracks(plan);
 }
@@ -534,37 +544,22 @@ void ExplicitSolver::form_cracks(const CrackPlan& plan)
   const double ke_before = nodal_kinetic_energy();
   // The failure state of the old cells, for the new ones to inherit.
   const element::MaterialState old_state = material_;
-  std::vector<std::int64_t> old_first;
-  if (dim_ == 3)
-    old_first = solids_.first_points();
   const auto change = topology_.change(mesh_ref(), plan, mesh_version_);
   if (!change)
     return; // every request deferred: the mesh is unchanged
   apply_topology_change(*change);
+  set_->inherit_failure_state(material_, old_state, change->cell_parent);
   std::vector<std::uint8_t> failed;
-  if (dim_ == 3)
+  if (set_->has_failure())
   {
-    if (change->num_old_cells == static_cast<std::int32_t>(change->cell_parent.size()))
-      solids_.inherit_failure_state(material_, old_state);
-    else
-      solids_.inherit_failure_state(material_, old_state, old_first, change->cell_parent);
     std::vector<double> soft(section_.size()), fail(soft.size()), mode(soft.size());
-    solids_.cell_failure(material_, soft, fail, mode);
+    set_->cell_failure(material_, soft, fail, mode);
     failed.assign(fail.begin(), fail.end());
-  }
-  else
-  {
-    elements_.inherit_failure_state(material_, old_state, change->cell_parent);
-    if (elements_.has_failure())
-      failed = material_.failed;
   }
   // A failed cell whose crack is open becomes elastic again, stress-free
   // at this instant: the crack carries the opening.
   for (const std::int32_t c : topology_.opened(mesh_ref(), *change, failed))
-    if (dim_ == 3)
-      solids_.set_cracked(material_, c);
-    else
-      elements_.set_cracked(material_, c, u_);
+    set_->set_cracked(material_, c, u_);
   const double ke_after = nodal_kinetic_energy();
   energy_.topology += ke_before - ke_after;
   energy_.dissipated += ke_before - ke_after;
@@ -578,27 +573,23 @@ void ExplicitSolver::form_cracks(const CrackPlan& plan)
 void ExplicitSolver::check_inversion()
 {
   std::int32_t bad = -1;
-  const double J = active_->min_jacobian(u_, &bad);
+  const double J = set_->min_jacobian(u_, &bad);
   if (J > 0 || !topology_failure_.empty())
     return;
-  double xc[3] = {0, 0, 0};
+  // The centroid: the mean of its nodes.
   const std::int32_t b0 = dim_ == 3 ? cell_offsets_[bad] : 3 * bad;
   const std::int32_t k = dim_ == 3 ? cell_offsets_[bad + 1] - b0 : 3;
-  // (the sums of the messages as they were: in 3D the mean of x / k, in 2D
-  // the sum over 3)
-  for (std::int32_t i = b0; i < b0 + k; ++i)
-    for (int d = 0; d < dim_; ++d)
-      xc[d] += dim_ == 3 ? x_[3 * static_cast<std::size_t>(cells_[i]) + d] / k
-                         : x_[2 * static_cast<std::size_t>(cells_[i]) + d];
-  if (dim_ == 2)
-    xc[0] /= 3, xc[1] /= 3;
-  topology_failure_ =
-      dim_ == 3 ? fmt::format("element {} (centroid ({:.6g}, {:.6g}, {:.6g})) is inverted (det F = "
-                              "{:.3g}) after cracks were formed at t = {:.6g} s",
-                              bad, xc[0], xc[1], xc[2], J, t_)
-                : fmt::format("element {} (centroid ({:.6g}, {:.6g})) is inverted (det F = {:.3g}) "
-                              "after cracks were formed at t = {:.6g} s",
-                              bad, xc[0], xc[1], J, t_);
+  std::string xc;
+  for (int d = 0; d < dim_; ++d)
+  {
+    double s = 0;
+    for (std::int32_t i = b0; i < b0 + k; ++i)
+      s += x_[dim_ * static_cast<std::size_t>(cells_[i]) + d];
+    xc += fmt::format("{}{:.6g}", d ? ", " : "", s / k);
+  }
+  topology_failure_ = fmt::format("element {} (centroid ({})) is inverted (det F = {:.3g}) after "
+                                  "cracks were formed at t = {:.6g} s",
+                                  bad, xc, J, t_);
 }
 
 void ExplicitSolver::apply_topology_change(const mesh::TopologyChange& change)
@@ -723,7 +714,7 @@ void ExplicitSolver::renumber_for_locality()
   bonds_.renumber_nodes(nn_of);
   const auto old_state = material_;
   rebuild_mesh_data();
-  elements_.inherit_failure_state(material_, old_state, order);
+  set_->inherit_failure_state(material_, old_state, order);
   if (!bonds_.empty())
   {
     contact_.set_excluded_nodes(bonds_.bonded_nodes());
@@ -755,7 +746,7 @@ std::size_t ExplicitSolver::memory_bytes() const
   return bonds_.memory_bytes() + contact_.memory_bytes() + b(body_) + b(node_body_) + b(x_) +
          b(cells_) + b(section_) + b(u_) + b(v_) + b(a_) + b(f_) + b(mass_) + b(minv_) +
          b(load_prev_) + b(react_prev_) + b(slots_) + b(cell_offsets_) + b(cell_types_) +
-         active_->memory_bytes() + topology_.memory_bytes() + material_.memory_bytes();
+         set_->memory_bytes() + topology_.memory_bytes() + material_.memory_bytes();
 }
 
 } // namespace fdem::solver

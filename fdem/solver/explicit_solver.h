@@ -4,6 +4,7 @@
 
 #include "contact/bonded_interface.h"
 #include "contact/penalty_contact.h"
+#include "element/element_set.h"
 #include "element/solid3d.h"
 #include "element/tri3_plane_stress.h"
 #include "model/model.h"
@@ -11,6 +12,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -95,11 +97,15 @@ public:
   double displacement_at_station(std::size_t dof) const { return u_[dof] - dt_prev_ * v_[dof]; }
   double velocity_at_station(std::size_t dof) const { return v_[dof] - 0.5 * dtbar_ * a_[dof]; }
 
-  /// The element set in use (2D triangles or 3D solids).
-  const element::ElementSet& element_set() const { return *active_; }
-  /// The 2D triangles (empty in 3D) and the 3D solids (empty in 2D).
-  const element::Tri3PlaneStress& elements() const { return elements_; }
-  const element::Solid3D& solids() const { return solids_; }
+  /// The element set: every cell of the mesh, driven through the
+  /// ElementSet interface (2D: element::Tri3PlaneStress; 3D:
+  /// element::Solid3D, which groups its cells by type).
+  const element::ElementSet& element_set() const { return *set_; }
+  /// The set as its concrete type, for tests and tools that need more than
+  /// the interface: the 2D triangles, or the 3D solids (std::logic_error
+  /// when the model has the other dimension).
+  const element::Tri3PlaneStress& elements() const;
+  const element::Solid3D& solids() const;
   /// The material history of the element set (material/law.h).
   const element::MaterialState& material_state() const { return material_; }
   /// Contact between the bodies (empty without [[contact]]), 2D or 3D.
@@ -225,13 +231,11 @@ private:
   std::vector<std::int32_t> node_body_;    ///< body per node
   contact::PenaltyContact contact_;
   contact::BondedInterfaces bonds_;
-  double bond_omega2_ = 0;    ///< squared frequency the bonds add (stable step)
-  double contact_omega2_ = 0; ///< squared frequency contact adds (stable step)
-  double element_dt_ = 0;     ///< the elements' stable step alone
-  element::Tri3PlaneStress elements_;
-  element::Solid3D solids_;
-  const element::ElementSet* active_ = &elements_;
-  element::MaterialState material_; ///< advanced by active_'s force evaluation
+  double bond_omega2_ = 0;                   ///< squared frequency the bonds add (stable step)
+  double contact_omega2_ = 0;                ///< squared frequency contact adds (stable step)
+  double element_dt_ = 0;                    ///< the elements' stable step alone
+  std::unique_ptr<element::ElementSet> set_; ///< every cell (element_set())
+  element::MaterialState material_;          ///< advanced by set_'s force evaluation
   element::StableStep stable_;
   int mesh_version_ = 0;
   std::vector<model::DofConstraint> constraints_;

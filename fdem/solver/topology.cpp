@@ -94,9 +94,21 @@ void Topology::defer(std::vector<std::int32_t> cells, int mesh_version)
   deferred_version_ = mesh_version;
 }
 
-CrackPlan Topology::plan(const element::Tri3PlaneStress& elements, const element::MaterialState& st,
+CrackPlan Topology::plan(const element::ElementSet& set, const element::MaterialState& st,
                          std::span<const std::int32_t> section, std::span<const double> u,
                          int mesh_version)
+{
+  if (const auto* tri = dynamic_cast<const element::Tri3PlaneStress*>(&set))
+    return plan_cells(*tri, st, section, u, mesh_version);
+  if (const auto* solids = dynamic_cast<const element::Solid3D*>(&set))
+    return plan_cells(*solids, st, section, mesh_version);
+  throw std::logic_error("Topology::plan: no crack former for this element set");
+}
+
+CrackPlan Topology::plan_cells(const element::Tri3PlaneStress& elements,
+                               const element::MaterialState& st,
+                               std::span<const std::int32_t> section, std::span<const double> u,
+                               int mesh_version)
 {
   CrackPlan plan;
   if (st.failed.empty())
@@ -144,8 +156,8 @@ CrackPlan Topology::plan(const element::Tri3PlaneStress& elements, const element
   return plan;
 }
 
-CrackPlan Topology::plan(const element::Solid3D& solids, const element::MaterialState& st,
-                         std::span<const std::int32_t> section, int mesh_version)
+CrackPlan Topology::plan_cells(const element::Solid3D& solids, const element::MaterialState& st,
+                               std::span<const std::int32_t> section, int mesh_version)
 {
   CrackPlan plan;
   if (!solids.has_failure())

@@ -37,6 +37,7 @@
 
 namespace fdem::element
 {
+class ElementSet;
 class Tri3PlaneStress;
 class Solid3D;
 } // namespace fdem::element
@@ -98,18 +99,18 @@ public:
   /// True when some section forms cracks (failure model with crack != none).
   bool forms_cracks() const { return forms_cracks_; }
 
-  /// The cracks the failed cells of the 2D triangles ask for: matrix cracks
+  /// The cracks the failed cells of the element set ask for: matrix cracks
   /// along the fibres, fibre cracks across the principal plastic strain,
-  /// and (finite strain) failed cells deformed beyond use cut free. Empty
-  /// when there is nothing new: no failed cell without a crack, or the same
-  /// all-deferred cells as at the last attempt on an unchanged mesh
-  /// (mesh_version).
-  CrackPlan plan(const element::Tri3PlaneStress& elements, const element::MaterialState& st,
+  /// and (2D, finite strain) failed cells deformed beyond use cut free.
+  /// Empty when there is nothing new: no failed cell without a crack, or
+  /// the same all-deferred cells as at the last attempt on an unchanged
+  /// mesh (mesh_version). The crack formers are the dimension's own
+  /// (mesh/crack_former.h: edges of triangles; mesh/crack_former_3d.h:
+  /// faces of wedge plies, one method per model), so this dispatches once
+  /// on the set's type to the 2D or the 3D planner.
+  CrackPlan plan(const element::ElementSet& set, const element::MaterialState& st,
                  std::span<const std::int32_t> section, std::span<const double> u,
                  int mesh_version);
-  /// The same for the 3D solids (one crack method per model).
-  CrackPlan plan(const element::Solid3D& solids, const element::MaterialState& st,
-                 std::span<const std::int32_t> section, int mesh_version);
 
   /// Form the planned cracks: the mesh arrays change and the crack state
   /// follows. Returns what moved, or nothing when every request was
@@ -155,6 +156,11 @@ public:
   std::size_t memory_bytes() const;
 
 private:
+  CrackPlan plan_cells(const element::Tri3PlaneStress& elements, const element::MaterialState& st,
+                       std::span<const std::int32_t> section, std::span<const double> u,
+                       int mesh_version);
+  CrackPlan plan_cells(const element::Solid3D& solids, const element::MaterialState& st,
+                       std::span<const std::int32_t> section, int mesh_version);
   std::optional<mesh::TopologyChange> change_2d(const MeshRef& mesh, const CrackPlan& plan,
                                                 int mesh_version);
   std::optional<mesh::TopologyChange> change_3d(const MeshRef& mesh, const CrackPlan& plan,
