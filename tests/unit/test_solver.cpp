@@ -428,3 +428,35 @@ TEST(EnergyAudit, ErrorOfAModelAtRestIsRelativeToTheRoundoffScale)
   e.external_work = 10, e.kinetic = 6, e.strain = 3.9; // a running model
   EXPECT_NEAR(e.error(), 0.01, 1e-12);
 }
+
+// One element set per model, of the model's dimension, behind the
+// ElementSet interface: the concrete-type accessors refuse the other
+// dimension (they are casts, not a second set), and the interface's
+// failure part answers for a set without a failure law.
+TEST(ElementSets, TheSolverHoldsOneSetOfTheModelsDimension)
+{
+  EXPECT_THROW(element::ElementSet::make(1), std::invalid_argument);
+  {
+    auto model = test::model_on(mesh::make_rectangle(4, 2, 4, 2), test::t300(), 0.0);
+    solver::ExplicitSolver s(model);
+    EXPECT_EQ(s.element_set().dim(), 2);
+    EXPECT_EQ(s.element_set().size(), 16);
+    EXPECT_EQ(&s.element_set(), static_cast<const element::ElementSet*>(&s.elements()));
+    EXPECT_THROW(s.solids(), std::logic_error);
+    EXPECT_FALSE(s.element_set().has_failure());
+    EXPECT_EQ(s.element_set().law_name(), nullptr);
+  }
+  {
+    auto model = test::model_on(mesh::make_box(2, 1, 1, 2, 1, 1, mesh::CellType::hexahedron8),
+                                test::t300(), 0.0);
+    solver::ExplicitSolver s(model);
+    EXPECT_EQ(s.element_set().dim(), 3);
+    EXPECT_EQ(s.element_set().size(), 2);
+    EXPECT_EQ(&s.element_set(), static_cast<const element::ElementSet*>(&s.solids()));
+    EXPECT_THROW(s.elements(), std::logic_error);
+    double v = 0;
+    for (std::int32_t c = 0; c < 2; ++c)
+      v += s.element_set().volume(c);
+    EXPECT_NEAR(v, 2.0, 1e-12); // the box's volume
+  }
+}
