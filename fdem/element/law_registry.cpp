@@ -71,18 +71,24 @@ const LawEntry& law_of(const Section& sec, const std::string& source)
   return *law;
 }
 
-const LawEntry& set_law(std::span<const Section> sections, std::size_t k, const LawEntry* so_far,
-                        const std::string& source)
+const LawEntry* law_of_sections(std::span<const Section> sections, const std::string& source)
 {
-  const LawEntry& law = law_of(sections[k], source);
-  if (so_far && so_far != &law)
-    for (const auto& other : sections)
-      if (other.failure.enabled && other.failure.law == so_far->name)
-        throw InputError(fmt::format(
-            "{}: part '{}': failure model '{}', but part '{}' has '{}': the parts of a model "
-            "share one intra-ply failure law",
-            source, sections[k].name, law.name, other.name, so_far->name));
-  return law;
+  const LawEntry* so_far = nullptr;
+  const Section* first = nullptr;
+  for (const auto& sec : sections)
+  {
+    if (!sec.failure.enabled)
+      continue;
+    const LawEntry& law = law_of(sec, source);
+    if (so_far && so_far != &law)
+      throw InputError(fmt::format(
+          "{}: part '{}': failure model '{}', but part '{}' has '{}': the parts of a model "
+          "share one intra-ply failure law",
+          source, sec.name, law.name, first->name, so_far->name));
+    if (!so_far)
+      so_far = &law, first = &sec;
+  }
+  return so_far;
 }
 
 } // namespace fdem::element

@@ -49,10 +49,9 @@ std::string law_title(std::string_view name);
 /// "source: part 'name': why" when it is unknown or refuses the section.
 const LawEntry& law_of(const Section& sec, const std::string& source);
 
-/// The law of section k of an element set (law_of), which must be so_far,
-/// the law of its other failure sections (null for the first): one law per
-/// element set, else InputError naming both parts.
-const LawEntry& set_law(std::span<const Section> sections, std::size_t k, const LawEntry* so_far,
-                        const std::string& source);
+/// The failure law of an element set's sections: law_of each section whose
+/// failure model is enabled, one law for all of them (else InputError
+/// naming two parts of different laws); null when no section has one.
+const LawEntry* law_of_sections(std::span<const Section> sections, const std::string& source);
 
 } // namespace fdem::element

@@ -603,16 +603,15 @@ void Solid3D::build(std::span<const double> x, std::span<const std::int32_t> cel
 void Solid3D::build_failure(std::span<const double> x, const std::string& source)
 {
   axes_.assign(sections_.size(), {});
-  has_failure_ = false;
   law_.reset();
   lc_.clear();
-  const LawEntry* law = nullptr;
+  const LawEntry* law = law_of_sections(sections_, source);
+  has_failure_ = law != nullptr;
   for (std::size_t k = 0; k < sections_.size(); ++k)
   {
     const auto& sf = sections_[k].failure;
     if (!sf.enabled)
       continue;
-    law = &set_law(sections_, k, law, source);
     auto& d = axes_[k];
     d.enabled = true;
     d.Cm = sf.Cm;
@@ -647,7 +646,6 @@ void Solid3D::build_failure(std::span<const double> x, const std::string& source
       throw std::logic_error(fmt::format("section '{}': the failure model's stiffness and ply "
                                          "angle do not give the section's stiffness",
                                          sections_[k].name));
-    has_failure_ = true;
   }
   if (!has_failure_)
     return;

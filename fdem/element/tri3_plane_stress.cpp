@@ -67,20 +67,18 @@ void Tri3PlaneStress::build(std::span<const double> x, std::span<const std::int3
 void Tri3PlaneStress::build_failure(std::span<const double> x, const std::string& source)
 {
   axes_.assign(sections_.size(), {});
-  has_failure_ = false;
   law_.reset();
-  const LawEntry* law = nullptr;
+  const LawEntry* law = law_of_sections(sections_, source);
+  has_failure_ = law != nullptr;
   for (std::size_t k = 0; k < sections_.size(); ++k)
   {
     const auto& sf = sections_[k].failure;
     if (!sf.enabled)
       continue;
-    law = &set_law(sections_, k, law, source);
     auto& d = axes_[k];
     d.enabled = true;
     d.Qm = sf.Qm;
     ply_direction(sf, d.c, d.s);
-    has_failure_ = true;
   }
   const auto ne = static_cast<std::size_t>(size());
   lc_.clear();
