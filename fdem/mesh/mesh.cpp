@@ -1,4 +1,5 @@
 #include "mesh/mesh.h"
+#include "mesh/morton.h"
 
 #include <algorithm>
 #include <array>
@@ -73,32 +74,6 @@ const PhysicalGroup* Mesh::find_group(const std::string& name) const
   return nullptr;
 }
 
-namespace
-{
-/// Spread the lower 21 bits of v so that there are two zero bits between
-/// each (3D Morton) or one (2D).
-std::uint64_t spread2(std::uint64_t v)
-{
-  v &= 0xffffffffULL;
-  v = (v | (v << 16)) & 0x0000ffff0000ffffULL;
-  v = (v | (v << 8)) & 0x00ff00ff00ff00ffULL;
-  v = (v | (v << 4)) & 0x0f0f0f0f0f0f0f0fULL;
-  v = (v | (v << 2)) & 0x3333333333333333ULL;
-  v = (v | (v << 1)) & 0x5555555555555555ULL;
-  return v;
-}
-std::uint64_t spread3(std::uint64_t v)
-{
-  v &= 0x1fffffULL;
-  v = (v | (v << 32)) & 0x1f00000000ffffULL;
-  v = (v | (v << 16)) & 0x1f0000ff0000ffULL;
-  v = (v | (v << 8)) & 0x100f00f00f00f00fULL;
-  v = (v | (v << 4)) & 0x10c30c30c30c30c3ULL;
-  v = (v | (v << 2)) & 0x1249249249249249ULL;
-  return v;
-}
-} // namespace
-
 LocalityOrder locality_order(std::span<const double> xs, int gd,
                              std::span<const std::int32_t> cells_in, int npc)
 {
@@ -149,8 +124,9 @@ LocalityOrder locality_order(std::span<const double> xs, int gd,
       const double rr = ext > 0 ? (s - lo[d]) / ext : 0.0;
       q[d] = static_cast<std::uint64_t>(rr * scale);
     }
-    key[c] = gd == 2 ? (spread2(q[0]) | (spread2(q[1]) << 1))
-                     : (spread3(q[0]) | (spread3(q[1]) << 1) | (spread3(q[2]) << 2));
+    key[c] = gd == 2
+                 ? (spread_bits_2(q[0]) | (spread_bits_2(q[1]) << 1))
+                 : (spread_bits_3(q[0]) | (spread_bits_3(q[1]) << 1) | (spread_bits_3(q[2]) << 2));
   }
   std::iota(r.order.begin(), r.order.end(), 0);
   std::stable_sort(r.order.begin(), r.order.end(),
