@@ -389,6 +389,41 @@ if(_fdem_mpl_ok EQUAL 0)
                        FIXTURES_REQUIRED cli_plate)
 endif()
 
+# The same plate with Hashin's criteria (examples/plate_impact/plate_hashin.toml;
+# docs/plate-case.md, "The same plate with Hashin's criteria"): the Hashin law
+# runs from a model file on the bundled case (26 s on one core). The maps are
+# drawn without --check: its crack orientation check takes the 3 crushed cells
+# of ply 4 under the load (a patch along the top ply's fibres, on the symmetry
+# plane) for a line crack 80 deg off the fibres. check_plate_failure.py: every
+# failed cell failed in the matrix mode, plies 4 and 5 have failed and cracked
+# cells, at least 3 cracks (measured 6), the law's dissipation per band area of
+# the failed cells 0.75 to 1.5 G (measured 1.11: a dissipation booked twice or
+# by half, or with the fibre energy, fails; Hoffman's run gives 2.29) and no
+# abrupt release (Hashin's failing points dissipate all they hold: measured 0;
+# Hoffman's run 14.2 N mm).
+fdem_cli_test(plate_hashin 0 "done: [0-9]+ steps in .*final energy error"
+              CLEAN ${FDEM_CLI_OUT}/plate_hashin FIXTURE cli_plate_hashin
+              ARGS run ${PROJECT_SOURCE_DIR}/examples/plate_impact/plate_hashin.toml
+                   --out ${FDEM_CLI_OUT}/plate_hashin --threads 1)
+set_tests_properties(cli.plate_hashin PROPERTIES TIMEOUT 110)
+fdem_cli_output_test(plate_hashin_outputs cli_plate_hashin ${FDEM_CLI_OUT}/plate_hashin completed
+                     PROBES centre_top,centre_bottom DIM 3 ENERGY_ERROR 6e-2) # measured 1.96e-2
+if(_fdem_py_ok EQUAL 0)
+  add_test(NAME cli.plate_hashin_failure
+           COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_plate_failure.py
+                   ${FDEM_CLI_OUT}/plate_hashin --fracture-energy 4 --angles 90,0,90,0,90
+                   --plies 4,5 --ratio 0.75 1.5 --cracks 3 --max-abrupt-release 1e-12)
+  set_tests_properties(cli.plate_hashin_failure PROPERTIES LABELS cli TIMEOUT 60
+                       FIXTURES_REQUIRED cli_plate_hashin)
+endif()
+if(_fdem_mpl_ok EQUAL 0)
+  add_test(NAME cli.plate_hashin_maps
+           COMMAND ${FDEM_TEST_PYTHON} ${PROJECT_SOURCE_DIR}/workflows/plate_maps.py
+                   ${FDEM_CLI_OUT}/plate_hashin)
+  set_tests_properties(cli.plate_hashin_maps PROPERTIES LABELS cli TIMEOUT 120
+                       FIXTURES_REQUIRED cli_plate_hashin)
+endif()
+
 # The full-DE variant of the plate (the reference of the screen's cost,
 # docs/screen.md): the model reads and meshes. Its run (35 s on one core)
 # is labelled long.
