@@ -261,17 +261,21 @@ inline PointUpdate HashinLaw::update(const Data<N>& d, const double lc[2], const
   hashin_detail::active_modes<N>(s0, af, am);
   const Mode mf = static_cast<Mode>(af), mm = static_cast<Mode>(am);
   const Mode active[2] = {mf, mm};
-  // The stress for damages dm[4] (all zero: the undamaged s0 itself).
-  auto stress = [&](const double* dm, double* out)
+  // The stress at the strain e for damages dm[4] (all zero: the
+  // undamaged C0 e): the stiffness of the damage history alone, d_f =
+  // max(d_ft, d_fc), d_m = max(d_mt, d_mc), whatever the sign of the
+  // stress.
+  auto stress_at = [&](const double* dm, const double* e, double* out)
   {
     if (dm[0] == 0 && dm[1] == 0 && dm[2] == 0 && dm[3] == 0)
     {
-      std::copy(s0, s0 + N, out);
+      hashin_detail::mul<N>(d.C0, e, out);
       return;
     }
     const double ds = 1 - (1 - dm[0]) * (1 - dm[1]) * (1 - dm[2]) * (1 - dm[3]);
-    damaged_stress(d, dm[mf], dm[mm], ds, eps, out);
+    damaged_stress(d, std::max(dm[0], dm[1]), std::max(dm[2], dm[3]), ds, e, out);
   };
+  auto stress = [&](const double* dm, double* out) { stress_at(dm, eps, out); };
   auto energy = [&](const double* s, const double* e)
   {
     double w = 0;
@@ -296,9 +300,10 @@ inline PointUpdate HashinLaw::update(const Data<N>& d, const double lc[2], const
   for (int it = 0; it < 30; ++it)
   {
     const double ds = 1 - (1 - dn[0]) * (1 - dn[1]) * (1 - dn[2]) * (1 - dn[3]);
+    const double df = std::max(dn[0], dn[1]), dmat = std::max(dn[2], dn[3]);
     double se[N];
     for (int i = 0; i < N; ++i)
-      se[i] = s_it[i] / (i == 0 ? 1 - dn[mf] : i < NN ? 1 - dn[mm] : 1 - ds);
+      se[i] = s_it[i] / (i == 0 ? 1 - df : i < NN ? 1 - dmat : 1 - ds);
     double next[4] = {dn[0], dn[1], dn[2], dn[3]};
     for (int k = 0; k < 2; ++k)
     {
@@ -337,7 +342,7 @@ inline PointUpdate HashinLaw::update(const Data<N>& d, const double lc[2], const
     const bool same = next[0] == dn[0] && next[1] == dn[1] && next[2] == dn[2] && next[3] == dn[3];
     std::copy(next, next + 4, dn);
     if (same || dn[mf] >= 1 || dn[mm] >= 1)
-      break;
+      break; // (only an active mode grows: it is the one that reaches 1)
     stress(dn, s_it);
   }
   for (int m = 0; m < 4; ++m)
@@ -370,13 +375,11 @@ inline PointUpdate HashinLaw::update(const Data<N>& d, const double lc[2], const
     {
       // The same loss at the previous strain.
       double sp_old[N], sp_new[N];
-      const double ds_old = 1 - (1 - d_old[0]) * (1 - d_old[1]) * (1 - d_old[2]) * (1 - d_old[3]);
-      const double ds_new = 1 - (1 - dn[0]) * (1 - dn[1]) * (1 - dn[2]) * (1 - dn[3]);
-      damaged_stress(d, d_old[mf], d_old[mm], ds_old, e_prev, sp_old);
+      stress_at(d_old, e_prev, sp_old);
       if (failed)
         std::fill(sp_new, sp_new + N, 0.0);
       else
-        damaged_stress(d, dn[mf], dn[mm], ds_new, e_prev, sp_new);
+        stress_at(dn, e_prev, sp_new);
       diss = 0.5 * diss + 0.5 * (energy(sp_old, e_prev) - energy(sp_new, e_prev));
     }
     diss = std::max(0.0, diss);

@@ -334,8 +334,9 @@ TEST(Hashin, DissipatesGfPerBandArea3D)
 // secant (sigma / eps constant, nothing dissipated), reloading is elastic
 // with the damaged stiffness up to the largest strain reached and then
 // goes on along the softening line of a monotonic load; compression after
-// tension damage meets the undamaged stiffness (the matrix tension crack
-// closes).
+// tension damage keeps the damaged stiffness (the same secant: the
+// stiffness is a function of the damage history only, material/hashin.h;
+// the old law's undamaged stiffness in compression fails this).
 TEST(Hashin, IrreversibleUnloadingAndReloading)
 {
   const auto d = data_2d(hashin_failure(0));
@@ -364,13 +365,9 @@ TEST(Hashin, IrreversibleUnloadingAndReloading)
     const double s = uniaxial_step<3>(pt, d, lc, 1, e, eps, r);
     EXPECT_EQ(r.dissipation, 0.0) << k;
     EXPECT_EQ(pt.damage(), d_max) << k;
-    if (k > 0)
+    if (k != 0)
     {
-      EXPECT_NEAR(s / e, secant, 1e-9 * secant) << k;
-    }
-    else if (k < 0)
-    {
-      EXPECT_NEAR(s / e, 1 / d.S0[4], 1e-9 / d.S0[4]) << "compression: undamaged, " << k;
+      EXPECT_NEAR(s / e, secant, 1e-9 * secant) << (k < 0 ? "compression: damaged, " : "") << k;
     }
   }
   for (int k = -n; k <= n; ++k)
@@ -390,6 +387,235 @@ TEST(Hashin, IrreversibleUnloadingAndReloading)
   const double s_mono = uniaxial_step<3>(mono, d, lc, 1, 1.4 * e_max, eps_m, r);
   EXPECT_NEAR(s, s_mono, 1e-9 * d.Yt);
   EXPECT_NEAR(pt.damage(), mono.damage(), 1e-12);
+}
+
+namespace
+{
+/// The T800 ply of examples/plate_impact (its strengths and fracture
+/// energies), 0 degrees.
+element::SectionFailure t800_hashin()
+{
+  const auto mat = test::t800();
+  element::SectionFailure f;
+  f.enabled = true;
+  f.law = "hashin";
+  f.strengths.Xt = 2772, f.strengths.Xc = 3100, f.strengths.Yt = 79.3, f.strengths.Yc = 231,
+  f.strengths.S12 = 132.8;
+  f.angle_deg = 0;
+  f.Qm = material::plane_stress_stiffness(mat);
+  f.Cm = material::stiffness_3d(mat);
+  f.E1 = mat.E1, f.E2 = mat.E2, f.G12 = mat.G12;
+  f.Gf_fibre = 90, f.Gf_matrix = 4;
+  return f;
+}
+
+/// The energy account of one point along a piecewise-linear strain path.
+struct PathEnergy
+{
+  double work = 0;       ///< sum of sigma_mid . d eps (the solver's trapezoidal work)
+  double stored = 0;     ///< the law's elastic energy at the end (0 if failed)
+  double booked = 0;     ///< the law's dissipation, summed over the steps
+  double min_step = 0;   ///< the smallest dissipation of one step
+  double damage[4] = {}; ///< d_ft, d_fc, d_mt, d_mc at the end
+  bool failed = false;
+  double error() const { return (work - stored - booked) / work; }
+};
+
+/// Drives a point through the corners (material axes), nsub steps per leg.
+template <int N>
+PathEnergy along(const HashinLaw::Data<N>& d, const double lc[2],
+                 const std::vector<std::array<double, N>>& corners, int nsub)
+{
+  Point<N> pt;
+  PathEnergy r;
+  std::array<double, N> e_prev = corners[0], s_prev{};
+  for (std::size_t k = 1; k < corners.size(); ++k)
+    for (int i = 1; i <= nsub; ++i)
+    {
+      std::array<double, N> e{}, s{};
+      for (int c = 0; c < N; ++c)
+        e[c] = corners[k - 1][c] + (corners[k][c] - corners[k - 1][c]) * i / nsub;
+      const auto u = pt.step(d, lc, e.data(), s.data());
+      r.booked += u.dissipation;
+      r.min_step = std::min(r.min_step, u.dissipation);
+      r.stored = pt.failed ? 0 : u.energy;
+      for (int c = 0; c < N; ++c)
+        r.work += 0.5 * (s_prev[c] + s[c]) * (e[c] - e_prev[c]);
+      e_prev = e, s_prev = s;
+    }
+  for (int m = 0; m < 4; ++m)
+    r.damage[m] = pt.h[2 * m + 1];
+  r.failed = pt.failed;
+  return r;
+}
+
+/// The N-component strain of the 3D components e (plane stress: 11, 22, 12).
+template <int N> std::array<double, N> strain(std::array<double, 6> e)
+{
+  if constexpr (N == 3)
+    return {e[0], e[1], e[3]};
+  else
+    return e;
+}
+
+/// The two paths: (matrix) e22 to 1.6 times the matrix tension onset
+/// strain and back into compression with a strain held (3D: e33, plane
+/// stress: e11 = -0.004: the path ends on the compression side of the
+/// matrix), then all to zero; (fibre) e11 to 1.3 times the fibre tension
+/// onset and on to 1.3 times the compression onset (both fibre modes
+/// damage), the transverse strains following, then all to zero.
+template <int N> std::vector<std::array<double, N>> damage_path(bool fibre)
+{
+  const double ey = 79.3 / 10700, ext = 2772 / 152400.0, exc = 3100 / 152400.0;
+  std::array<double, 6> z{}, a{}, b{}, c{};
+  if (fibre)
+  {
+    // The transverse strains: the Poisson contraction of a uniaxial s11
+    // plus 0.3 of the matrix onset strain in e22 (the matrix stays intact).
+    auto at = [&](double e11)
+    {
+      std::array<double, 6> e{};
+      e[0] = e11;
+      for (int j = 1; j < (N == 3 ? 2 : 3); ++j)
+        e[j] = -0.35 * e11 + (j == 1 ? 0.3 * ey : 0.0);
+      return e;
+    };
+    a = at(0), b = at(1.3 * ext), c = at(-1.3 * exc);
+  }
+  else
+  {
+    const int held = N == 3 ? 0 : 2;
+    a[held] = b[held] = c[held] = -0.004;
+    b[1] = 1.6 * ey, c[1] = -1.0 * ey;
+  }
+  return {strain<N>(z), strain<N>(a), strain<N>(b), strain<N>(c), strain<N>(a), strain<N>(z)};
+}
+
+template <int N> HashinLaw::Data<N> t800_data()
+{
+  if constexpr (N == 3)
+    return data_2d(t800_hashin());
+  else
+    return data_3d(t800_hashin());
+}
+
+// Energy consistency: the stiffness is a function of the damage only, so
+// the work done on a point along any strain path is its stored energy plus
+// the dissipation the law books (the energy its stiffness loss releases,
+// trapezoidal in the strain): nothing is created when a damaged point
+// changes from tension to compression. The paths of damage_path, 1000
+// steps per leg: measured |work - stored - booked| / work <= 6.0e-6
+// (limit 2e-5); the old law (the stiffness of the active mode only)
+// created 23% (matrix, 3D) of the work. Every step's booking is >= 0.
+template <int N> void check_energy_consistency()
+{
+  const auto d = t800_data<N>();
+  const double lc[2] = {1.0, 1.0};
+  for (const bool fibre : {false, true})
+  {
+    const auto r = along<N>(d, lc, damage_path<N>(fibre), 1000);
+    std::printf("%dD %s path: work %.9g, stored %.3g, booked %.9g, error %.2e; d %.3f %.3f %.3f "
+                "%.3f, failed %d\n",
+                N == 3 ? 2 : 3, fibre ? "fibre" : "matrix", r.work, r.stored, r.booked, r.error(),
+                r.damage[0], r.damage[1], r.damage[2], r.damage[3], int(r.failed));
+    EXPECT_FALSE(r.failed);
+    if (fibre)
+    {
+      EXPECT_GT(r.damage[HashinLaw::fibre_tension], 0.1);
+      EXPECT_GT(r.damage[HashinLaw::fibre_compression], 0.1);
+    }
+    else
+    {
+      EXPECT_GT(r.damage[HashinLaw::matrix_tension], 0.3);
+    }
+    EXPECT_LT(std::abs(r.error()), 1e-5) << (fibre ? "fibre" : "matrix");
+    EXPECT_GE(r.min_step, 0.0);
+  }
+}
+
+// On a fixed damage the point is elastic: after the damage of a path,
+// unloading to zero, on through the change of sign of the active mode and
+// back stores and returns the work exactly (work = stored energy change
+// at every step, to round-off: measured <= 2.0e-15 of the largest stored
+// energy; limit 1e-12; the old law's switch of the stiffness by the sign
+// gave 1.7e-4 in 2D, the trapezoidal rule across its kink), books nothing
+// and keeps its damage.
+template <int N> void check_fixed_damage()
+{
+  const auto d = t800_data<N>();
+  const double lc[2] = {1.0, 1.0};
+  for (const bool fibre : {false, true})
+  {
+    auto path = damage_path<N>(fibre);
+    const auto peak = path[2];
+    path.resize(3);
+    Point<N> pt;
+    std::array<double, N> s{};
+    for (std::size_t k = 1; k < path.size(); ++k)
+      for (int i = 1; i <= 200; ++i)
+      {
+        std::array<double, N> e{};
+        for (int c = 0; c < N; ++c)
+          e[c] = path[k - 1][c] + (path[k][c] - path[k - 1][c]) * i / 200;
+        pt.step(d, lc, e.data(), s.data());
+      }
+    ASSERT_GT(pt.damage(), 0.1);
+    // From the peak to zero, to -0.5 of it (the other sign; no onset of
+    // the other mode), and back to 0.999 of the peak (the peak itself is
+    // one rounding away from a damage increment).
+    std::vector<std::array<double, N>> loop = {peak, {}, {}, {}};
+    for (int c = 0; c < N; ++c)
+      loop[2][c] = -0.5 * peak[c], loop[3][c] = 0.999 * peak[c];
+    double W = 0, psi0 = 0, scale = 0, worst = 0;
+    std::array<double, N> e_prev = peak, s_prev = s;
+    {
+      std::array<double, N> t{};
+      psi0 = pt.step(d, lc, peak.data(), t.data()).energy;
+      s_prev = t;
+    }
+    const auto h0 = pt.h;
+    for (std::size_t k = 1; k < loop.size(); ++k)
+      for (int i = 1; i <= 200; ++i)
+      {
+        std::array<double, N> e{};
+        for (int c = 0; c < N; ++c)
+          e[c] = loop[k - 1][c] + (loop[k][c] - loop[k - 1][c]) * i / 200;
+        const auto u = pt.step(d, lc, e.data(), s.data());
+        ASSERT_FALSE(u.inelastic) << (fibre ? "fibre " : "matrix ") << k << " " << i;
+        EXPECT_EQ(u.dissipation, 0.0);
+        for (int c = 0; c < N; ++c)
+          W += 0.5 * (s_prev[c] + s[c]) * (e[c] - e_prev[c]);
+        e_prev = e, s_prev = s;
+        scale = std::max(scale, std::abs(u.energy));
+        worst = std::max(worst, std::abs(W - (u.energy - psi0)));
+      }
+    for (int m = 0; m < HashinLaw::modes_history; ++m)
+      EXPECT_EQ(pt.h[m], h0[m]);
+    std::printf("%dD %s: on the fixed damage %.3f, |work - stored change| <= %.2e of %.3g\n",
+                N == 3 ? 2 : 3, fibre ? "fibre" : "matrix", pt.damage(), worst / scale, scale);
+    EXPECT_LT(worst, 1e-12 * scale);
+  }
+}
+} // namespace
+
+TEST(Hashin, EnergyConsistentOnAnyPathPlaneStress)
+{
+  check_energy_consistency<3>();
+}
+
+TEST(Hashin, EnergyConsistentOnAnyPath3D)
+{
+  check_energy_consistency<6>();
+}
+
+TEST(Hashin, ElasticOnAFixedDamagePlaneStress)
+{
+  check_fixed_damage<3>();
+}
+
+TEST(Hashin, ElasticOnAFixedDamage3D)
+{
+  check_fixed_damage<6>();
 }
 
 // The law in the element sets: a 30 degree ply (2D triangles) and a
