@@ -28,16 +28,40 @@
 /// 1)), irreversible (the largest reached). In each pure mode this is the
 /// bilinear law sigma = (1 - d) E eps of strength X and final strain 2 G_f
 /// / (X l_c): the energy dissipated per unit band area to failure is G_f
-/// (tests/unit/test_hashin.cpp). The damaged stiffness is Abaqus': the
-/// compliance with 1/E1 divided by (1 - d_f), 1/E2 and 1/E3 by (1 - d_m),
-/// the Poisson terms kept, and the shear moduli times (1 - d_s), d_s = 1 -
-/// (1 - d_ft)(1 - d_fc)(1 - d_mt)(1 - d_mc). The effective stress of the
-/// criteria is taken with the step's own damage (a fixed point), so that a
-/// uniaxial stress follows its bilinear law whatever the step. The
-/// dissipation of a step is, per mode, what its bilinear law dissipates
-/// from the old damage to the new one, D(d) = e0 f_f d / (2 (f_f - d (f_f -
-/// 1))): G_f / l_c to failure, exactly, in a pure mode; in a mixed state
-/// the sum over the modes of their own laws.
+/// (tests/unit/test_hashin.cpp). The damaged stiffness is Abaqus' form,
+/// the compliance with 1/E1 divided by (1 - d_f), 1/E2 and 1/E3 by (1 -
+/// d_m), the Poisson terms kept, and the shear moduli times (1 - d_s), d_s
+/// = 1 - (1 - d_ft)(1 - d_fc)(1 - d_mt)(1 - d_mc), but with d_f = max(d_ft,
+/// d_fc) and d_m = max(d_mt, d_mc) whatever the sign of the current stress
+/// (the onset and the growth of damage are still those of the active modes,
+/// each with its own variable and G_f). The stiffness is then a function of
+/// the damage history alone: between damage increments the stress derives
+/// from the stored energy W = 1/2 eps : C(d) : eps, and no strain path
+/// creates energy. Abaqus' unilateral switch (the stiffness of the active
+/// modes only, so that a matrix tension crack closes in compression) is not
+/// energy-consistent: a point damaged in matrix tension that turns
+/// compressive with s22 and s33 of opposite signs gets E2, E3 back at a
+/// non-zero strain and its energy jumps (one 3D point, e33 = -0.004 held,
+/// e22 to 1.6 times its onset strain and back into compression: 23% of the
+/// work done on it created, test_hashin EnergyConsistentOnAnyPath3D); the
+/// switch of one degraded component on the sign of its own stress (the
+/// fibre modes, the matrix in plane stress) happens to be continuous. In
+/// this FE/DE code a failed point becomes a discrete crack (node separation
+/// or element splitting) whose closure is carried by the contact of its
+/// faces, so the continuum's recovery is not needed; the consequence is
+/// that a point softened in tension is as soft in compression (and the
+/// other way round) until it fails. The effective stress of the criteria is
+/// taken with the step's own damage (a fixed point), so that a uniaxial
+/// stress follows its bilinear law whatever the step. The dissipation the
+/// law books is the energy its stiffness loss releases, W(d_old, eps) -
+/// W(d_new, eps), by the trapezoidal rule over the step's strain path (the
+/// mean of that loss at the previous and the current strain; the step of
+/// the onset takes its current strain alone): non-negative, since C(d)
+/// only decreases, and second order in the step like the work the solver
+/// books (test_hashin EnergyConsistentOnAnyPath*: work = stored + booked
+/// to 3.5e-6 of the work). In a pure mode it sums to G_f / l_c to failure
+/// (the area of the bilinear law); after damage of another mode it is less
+/// (the stiffness that mode took is not released twice).
 ///
 /// Crack formation (as with Hoffman): the mode of the point is that of its
 /// first onset (fibre or matrix; the larger f when both start in one step,

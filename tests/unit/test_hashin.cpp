@@ -504,9 +504,11 @@ template <int N> HashinLaw::Data<N> t800_data()
 // the dissipation the law books (the energy its stiffness loss releases,
 // trapezoidal in the strain): nothing is created when a damaged point
 // changes from tension to compression. The paths of damage_path, 1000
-// steps per leg: measured |work - stored - booked| / work <= 6.0e-6
-// (limit 2e-5); the old law (the stiffness of the active mode only)
-// created 23% (matrix, 3D) of the work. Every step's booking is >= 0.
+// steps per leg: measured |work - stored - booked| / work <= 3.5e-6
+// (matrix, 3D; limit 1e-5); the old law (the stiffness of the active
+// modes only) gave -0.232 on the 3D matrix path (23% of the work created;
+// its one-component switches, the fibre paths and plane stress, are
+// continuous: <= 1.9e-6). Every step's booking is >= 0.
 template <int N> void check_energy_consistency()
 {
   const auto d = t800_data<N>();
@@ -538,8 +540,8 @@ template <int N> void check_energy_consistency()
 // back stores and returns the work exactly (work = stored energy change
 // at every step, to round-off: measured <= 2.0e-15 of the largest stored
 // energy; limit 1e-12; the old law's switch of the stiffness by the sign
-// gave 1.7e-4 in 2D, the trapezoidal rule across its kink), books nothing
-// and keeps its damage.
+// gave 1.4e-6 to 7.2e-6, the trapezoidal rule across its kink), books
+// nothing and keeps its damage.
 template <int N> void check_fixed_damage()
 {
   const auto d = t800_data<N>();
