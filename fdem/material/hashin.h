@@ -117,10 +117,16 @@ struct HashinLaw
 
   /// The ray scaling f of mode m at the effective stress s (N components).
   template <int N> static double index(const Data<N>& d, Mode m, const double* s);
-  /// The damaged stress sigma = C_d(d_f, d_m, d_s) eps.
+  /// The damaged stress sigma = C_d eps of fixed normal damages dn (one
+  /// per normal component: 1/E_i divided by 1 - dn[i]) and shear damage ds.
   template <int N>
-  static void damaged_stress(const Data<N>& d, double df, double dm, double ds, const double* eps,
+  static void damaged_stress(const Data<N>& d, const double* dn, double ds, const double* eps,
                              double* sig);
+  /// The unilateral damaged stress of the mode damages dm[4] (ft, fc, mt,
+  /// mc): each normal component takes the damage of the sign of its own
+  /// component of the resulting stress (the consistent signs).
+  template <int N>
+  static void unilateral_stress(const Data<N>& d, const double* dm, const double* eps, double* sig);
   /// One step of a point (see material/law.h).
   template <int N>
   static PointUpdate update(const Data<N>& d, const double lc[2], const double* eps, PointState p,
@@ -230,15 +236,15 @@ template <int N> inline double HashinLaw::index(const Data<N>& d, Mode m, const 
 }
 
 template <int N>
-inline void HashinLaw::damaged_stress(const Data<N>& d, double df, double dm, double ds,
+inline void HashinLaw::damaged_stress(const Data<N>& d, const double* dn, double ds,
                                       const double* eps, double* sig)
 {
   constexpr int NN = hashin_detail::normals<N>;
-  // Normal block: (Sdiag + A Soff) sigma_n = A eps_n, A = diag(1 - df,
-  // 1 - dm[, 1 - dm]): the compliance with its diagonal divided by A.
+  // Normal block: (Sdiag + A Soff) sigma_n = A eps_n, A = diag(1 - dn):
+  // the compliance with its diagonal divided by A.
   double a[NN], M[NN][NN], b[NN];
   for (int i = 0; i < NN; ++i)
-    a[i] = i == 0 ? 1 - df : 1 - dm;
+    a[i] = 1 - dn[i];
   for (int i = 0; i < NN; ++i)
   {
     for (int j = 0; j < NN; ++j)
@@ -272,6 +278,63 @@ inline void HashinLaw::damaged_stress(const Data<N>& d, double df, double dm, do
 }
 
 template <int N>
+inline void HashinLaw::unilateral_stress(const Data<N>& d, const double* dm, const double* eps,
+                                         double* sig)
+{
+  constexpr int NN = hashin_detail::normals<N>;
+  const double ds = 1 - (1 - dm[0]) * (1 - dm[1]) * (1 - dm[2]) * (1 - dm[3]);
+  // Component i's damages in tension and compression.
+  double dt[NN], dc[NN];
+  for (int i = 0; i < NN; ++i)
+    dt[i] = i == 0 ? dm[fibre_tension] : dm[matrix_tension],
+    dc[i] = i == 0 ? dm[fibre_compression] : dm[matrix_compression];
+  // The signs: a guess from the undamaged stress, then the components whose
+  // sign disagrees with the stress that results are flipped. The stress is
+  // the gradient of a strictly convex complementary energy, so exactly one
+  // consistent choice exists (up to components at zero, where both give
+  // the same stress); should the flips cycle, all choices are tried.
+  double s0[N];
+  hashin_detail::mul<N>(d.C0, eps, s0);
+  bool tension[NN];
+  for (int i = 0; i < NN; ++i)
+    tension[i] = s0[i] >= 0;
+  auto solve = [&](const bool* t, double* out)
+  {
+    double dn[NN];
+    for (int i = 0; i < NN; ++i)
+      dn[i] = t[i] ? dt[i] : dc[i];
+    damaged_stress<N>(d, dn, ds, eps, out);
+    // The violation of the choice (0: consistent).
+    double v = 0;
+    for (int i = 0; i < NN; ++i)
+      if (dt[i] != dc[i] && (t[i] ? out[i] < 0 : out[i] > 0))
+        v += std::abs(out[i]);
+    return v;
+  };
+  for (int it = 0; it <= NN; ++it)
+  {
+    if (solve(tension, sig) == 0)
+      return;
+    for (int i = 0; i < NN; ++i)
+      if (dt[i] != dc[i])
+        tension[i] = sig[i] >= 0;
+  }
+  double best = -1, trial[N];
+  bool t[NN], t_best[NN] = {};
+  for (int c = 0; c < (1 << NN); ++c)
+  {
+    for (int i = 0; i < NN; ++i)
+      t[i] = (c >> i) & 1;
+    const double v = solve(t, trial);
+    if (best < 0 || v < best)
+      best = v, std::copy(t, t + NN, t_best);
+    if (v == 0)
+      break;
+  }
+  solve(t_best, sig);
+}
+
+template <int N>
 inline PointUpdate HashinLaw::update(const Data<N>& d, const double lc[2], const double* eps,
                                      PointState p, double* sig)
 {
@@ -286,9 +349,8 @@ inline PointUpdate HashinLaw::update(const Data<N>& d, const double lc[2], const
   const Mode mf = static_cast<Mode>(af), mm = static_cast<Mode>(am);
   const Mode active[2] = {mf, mm};
   // The stress at the strain e for damages dm[4] (all zero: the
-  // undamaged C0 e): the stiffness of the damage history alone, d_f =
-  // max(d_ft, d_fc), d_m = max(d_mt, d_mc), whatever the sign of the
-  // stress.
+  // undamaged C0 e): unilateral, each normal component with the damage of
+  // the sign of its own stress component.
   auto stress_at = [&](const double* dm, const double* e, double* out)
   {
     if (dm[0] == 0 && dm[1] == 0 && dm[2] == 0 && dm[3] == 0)
@@ -296,8 +358,7 @@ inline PointUpdate HashinLaw::update(const Data<N>& d, const double lc[2], const
       hashin_detail::mul<N>(d.C0, e, out);
       return;
     }
-    const double ds = 1 - (1 - dm[0]) * (1 - dm[1]) * (1 - dm[2]) * (1 - dm[3]);
-    damaged_stress(d, std::max(dm[0], dm[1]), std::max(dm[2], dm[3]), ds, e, out);
+    unilateral_stress<N>(d, dm, e, out);
   };
   auto stress = [&](const double* dm, double* out) { stress_at(dm, eps, out); };
   auto energy = [&](const double* s, const double* e)
@@ -323,11 +384,17 @@ inline PointUpdate HashinLaw::update(const Data<N>& d, const double lc[2], const
   std::copy(s_old, s_old + N, s_it);
   for (int it = 0; it < 30; ++it)
   {
+    // The effective stress: each normal component divided by 1 - the
+    // damage of its own sign (that of its stiffness), the shears by 1 - d_s.
     const double ds = 1 - (1 - dn[0]) * (1 - dn[1]) * (1 - dn[2]) * (1 - dn[3]);
-    const double df = std::max(dn[0], dn[1]), dmat = std::max(dn[2], dn[3]);
     double se[N];
     for (int i = 0; i < N; ++i)
-      se[i] = s_it[i] / (i == 0 ? 1 - df : i < NN ? 1 - dmat : 1 - ds);
+    {
+      const double di = i >= NN  ? ds
+                        : i == 0 ? (s_it[i] >= 0 ? dn[fibre_tension] : dn[fibre_compression])
+                                 : (s_it[i] >= 0 ? dn[matrix_tension] : dn[matrix_compression]);
+      se[i] = s_it[i] / (1 - di);
+    }
     double next[4] = {dn[0], dn[1], dn[2], dn[3]};
     for (int k = 0; k < 2; ++k)
     {

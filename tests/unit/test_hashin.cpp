@@ -334,9 +334,8 @@ TEST(Hashin, DissipatesGfPerBandArea3D)
 // secant (sigma / eps constant, nothing dissipated), reloading is elastic
 // with the damaged stiffness up to the largest strain reached and then
 // goes on along the softening line of a monotonic load; compression after
-// tension damage keeps the damaged stiffness (the same secant: the
-// stiffness is a function of the damage history only, material/hashin.h;
-// the old law's undamaged stiffness in compression fails this).
+// tension damage is undamaged in the matrix (the crack closes: the
+// unilateral stiffness, material/hashin.h), and books nothing.
 TEST(Hashin, IrreversibleUnloadingAndReloading)
 {
   const auto d = data_2d(hashin_failure(0));
@@ -365,9 +364,13 @@ TEST(Hashin, IrreversibleUnloadingAndReloading)
     const double s = uniaxial_step<3>(pt, d, lc, 1, e, eps, r);
     EXPECT_EQ(r.dissipation, 0.0) << k;
     EXPECT_EQ(pt.damage(), d_max) << k;
-    if (k != 0)
+    if (k > 0)
     {
-      EXPECT_NEAR(s / e, secant, 1e-9 * secant) << (k < 0 ? "compression: damaged, " : "") << k;
+      EXPECT_NEAR(s / e, secant, 1e-9 * secant) << k;
+    }
+    else if (k < 0)
+    {
+      EXPECT_NEAR(s / e, 1 / d.S0[4], 1e-9 / d.S0[4]) << "compression: closed, " << k;
     }
   }
   for (int k = -n; k <= n; ++k)
@@ -387,6 +390,49 @@ TEST(Hashin, IrreversibleUnloadingAndReloading)
   const double s_mono = uniaxial_step<3>(mono, d, lc, 1, 1.4 * e_max, eps_m, r);
   EXPECT_NEAR(s, s_mono, 1e-9 * d.Yt);
   EXPECT_NEAR(pt.damage(), mono.damage(), 1e-12);
+}
+
+// Closure: a point damaged in matrix tension (uniaxial s22 on the
+// softening branch, d_mt > 0.3) has the undamaged E2 in uniaxial
+// compression along 22 (and in 3D the undamaged E3 along 33), and the
+// damaged secant again in tension; nothing is booked. The max rule of
+// the previous law (d_m = max(d_mt, d_mc) whatever the sign) fails the
+// compression checks (its compressive modulus is the tension secant).
+template <int N> void check_closure(const HashinLaw::Data<N>& d)
+{
+  const double lc[2] = {0.5, 0.5};
+  const double e0 = d.Yt * d.S0[N + 1];
+  const double ef = 2 * d.Gf_matrix / (d.Yt * lc[1]);
+  const double e_max = e0 + 0.5 * (ef - e0);
+  Point<N> pt;
+  std::array<double, N> eps{};
+  material::PointUpdate r;
+  for (int k = 1; k <= 400; ++k)
+    uniaxial_step<N>(pt, d, lc, 1, e_max * k / 400, eps, r);
+  ASSERT_GT(pt.h[2 * HashinLaw::matrix_tension + 1], 0.3);
+  const double d_mt = pt.h[2 * HashinLaw::matrix_tension + 1];
+  const double secant = uniaxial_step<N>(pt, d, lc, 1, e_max, eps, r) / e_max;
+  EXPECT_LT(secant, 0.75 / d.S0[N + 1]);
+  for (int comp = 1; comp < normals(N); ++comp)
+  {
+    const double E = 1 / d.S0[N * comp + comp];
+    const double e_c = -0.5 * d.Yc / E; // below the matrix compression onset
+    std::array<double, N> e{};
+    const double s = uniaxial_step<N>(pt, d, lc, comp, e_c, e, r);
+    EXPECT_NEAR(s / e_c, E, 1e-9 * E) << N << " components: compression along " << comp;
+    EXPECT_EQ(r.dissipation, 0.0);
+  }
+  std::array<double, N> e{};
+  const double s = uniaxial_step<N>(pt, d, lc, 1, e_max, e, r);
+  EXPECT_NEAR(s / e_max, secant, 1e-9 * secant);
+  EXPECT_EQ(r.dissipation, 0.0);
+  EXPECT_EQ(pt.h[2 * HashinLaw::matrix_tension + 1], d_mt);
+}
+
+TEST(Hashin, MatrixTensionCrackClosesInCompression)
+{
+  check_closure<3>(data_2d(hashin_failure(0)));
+  check_closure<6>(data_3d(hashin_failure(0)));
 }
 
 namespace
@@ -499,16 +545,17 @@ template <int N> HashinLaw::Data<N> t800_data()
     return data_3d(t800_hashin());
 }
 
-// Energy consistency: the stiffness is a function of the damage only, so
-// the work done on a point along any strain path is its stored energy plus
-// the dissipation the law books (the energy its stiffness loss releases,
-// trapezoidal in the strain): nothing is created when a damaged point
-// changes from tension to compression. The paths of damage_path, 1000
-// steps per leg: measured |work - stored - booked| / work <= 3.5e-6
-// (matrix, 3D; limit 1e-5); the old law (the stiffness of the active
-// modes only) gave -0.232 on the 3D matrix path (23% of the work created;
-// its one-component switches, the fibre paths and plane stress, are
-// continuous: <= 1.9e-6). Every step's booking is >= 0.
+// Energy consistency: on a fixed damage the unilateral stress (each normal
+// compliance switched on the sign of its own stress component) derives
+// from a C1 convex complementary energy, so the work done on a point along
+// any strain path is its stored energy plus the dissipation the law books
+// (the energy its stiffness loss releases, trapezoidal in the strain):
+// nothing is created when a damaged point changes from tension to
+// compression. The paths of damage_path, 1000 steps per leg: measured
+// |work - stored - booked| / work <= 2.05e-6 (matrix, 3D; limit 6e-6);
+// the max rule of commit 5f09508 gave <= 3.5e-6; Abaqus' switch of E2
+// and E3 together on the sign of s22 + s33 gave -0.232 on the 3D matrix
+// path (23% of the work created). Every step's booking is >= 0.
 template <int N> void check_energy_consistency()
 {
   const auto d = t800_data<N>();
@@ -530,7 +577,7 @@ template <int N> void check_energy_consistency()
     {
       EXPECT_GT(r.damage[HashinLaw::matrix_tension], 0.3);
     }
-    EXPECT_LT(std::abs(r.error()), 1e-5) << (fibre ? "fibre" : "matrix");
+    EXPECT_LT(std::abs(r.error()), 6e-6) << (fibre ? "fibre" : "matrix");
     EXPECT_GE(r.min_step, 0.0);
   }
 }
@@ -538,10 +585,9 @@ template <int N> void check_energy_consistency()
 // On a fixed damage the point is elastic: after the damage of a path,
 // unloading to zero, on through the change of sign of the active mode and
 // back stores and returns the work exactly (work = stored energy change
-// at every step, to round-off: measured <= 2.0e-15 of the largest stored
-// energy; limit 1e-12; the old law's switch of the stiffness by the sign
-// gave 1.4e-6 to 7.2e-6, the trapezoidal rule across its kink), books
-// nothing and keeps its damage.
+// at every step, to round-off: measured <= 1.73e-15 of the largest stored
+// energy; limit 5e-15), books nothing and keeps its damage. The loop
+// passes the switch of the stiffness at step ends (see below).
 template <int N> void check_fixed_damage()
 {
   const auto d = t800_data<N>();
@@ -563,11 +609,16 @@ template <int N> void check_fixed_damage()
       }
     ASSERT_GT(pt.damage(), 0.1);
     // From the peak to zero, to -0.5 of it (the other sign; no onset of
-    // the other mode), and back to 0.999 of the peak (the peak itself is
-    // one rounding away from a damage increment).
-    std::vector<std::array<double, N>> loop = {peak, {}, {}, {}};
+    // the other mode), back to zero and to 0.999 of the peak (the peak
+    // itself is one rounding away from a damage increment). The loop is
+    // radial, so every stress component changes sign at zero strain, a
+    // step end: each step lies within one branch of the unilateral
+    // stiffness, on which the trapezoidal work is exact. (A step across
+    // the switch, sigma_i = 0 inside it, errs by the kink of the stiffness:
+    // without the extra zero, measured 1.4e-6 to 7.0e-6 of the energy.)
+    std::vector<std::array<double, N>> loop = {peak, {}, {}, {}, {}};
     for (int c = 0; c < N; ++c)
-      loop[2][c] = -0.5 * peak[c], loop[3][c] = 0.999 * peak[c];
+      loop[2][c] = -0.5 * peak[c], loop[4][c] = 0.999 * peak[c];
     double W = 0, psi0 = 0, scale = 0, worst = 0;
     std::array<double, N> e_prev = peak, s_prev = s;
     {
@@ -595,7 +646,7 @@ template <int N> void check_fixed_damage()
       EXPECT_EQ(pt.h[m], h0[m]);
     std::printf("%dD %s: on the fixed damage %.3f, |work - stored change| <= %.2e of %.3g\n",
                 N == 3 ? 2 : 3, fibre ? "fibre" : "matrix", pt.damage(), worst / scale, scale);
-    EXPECT_LT(worst, 1e-12 * scale);
+    EXPECT_LT(worst, 5e-15 * scale);
   }
 }
 } // namespace
