@@ -28,38 +28,45 @@
 /// 1)), irreversible (the largest reached). In each pure mode this is the
 /// bilinear law sigma = (1 - d) E eps of strength X and final strain 2 G_f
 /// / (X l_c): the energy dissipated per unit band area to failure is G_f
-/// (tests/unit/test_hashin.cpp). The damaged stiffness is Abaqus' form,
-/// the compliance with 1/E1 divided by (1 - d_f), 1/E2 and 1/E3 by (1 -
-/// d_m), the Poisson terms kept, and the shear moduli times (1 - d_s), d_s
-/// = 1 - (1 - d_ft)(1 - d_fc)(1 - d_mt)(1 - d_mc), but with d_f = max(d_ft,
-/// d_fc) and d_m = max(d_mt, d_mc) whatever the sign of the current stress
-/// (the onset and the growth of damage are still those of the active modes,
-/// each with its own variable and G_f). The stiffness is then a function of
-/// the damage history alone: between damage increments the stress derives
-/// from the stored energy W = 1/2 eps : C(d) : eps, and no strain path
-/// creates energy. Abaqus' unilateral switch (the stiffness of the active
-/// modes only, so that a matrix tension crack closes in compression) is not
-/// energy-consistent: a point damaged in matrix tension that turns
-/// compressive with s22 and s33 of opposite signs gets E2, E3 back at a
-/// non-zero strain and its energy jumps (one 3D point, e33 = -0.004 held,
-/// e22 to 1.6 times its onset strain and back into compression: 23% of the
-/// work done on it created, test_hashin EnergyConsistentOnAnyPath3D); the
-/// switch of one degraded component on the sign of its own stress (the
-/// fibre modes, the matrix in plane stress) happens to be continuous. In
-/// this FE/DE code a failed point becomes a discrete crack (node separation
-/// or element splitting) whose closure is carried by the contact of its
-/// faces, so the continuum's recovery is not needed; the consequence is
-/// that a point softened in tension is as soft in compression (and the
-/// other way round) until it fails. The effective stress of the criteria is
+/// (tests/unit/test_hashin.cpp). The damaged stiffness is unilateral, a
+/// compliance with the Poisson terms kept and each normal compliance
+/// switched on the sign of its own component of the (damaged) stress:
+/// 1/E1 divided by 1 - d_ft when sigma11 >= 0, else by 1 - d_fc; 1/E2 by
+/// 1 - d_mt when sigma22 >= 0, else 1 - d_mc; in 3D 1/E3 likewise on
+/// sigma33, separately from E2; the shear moduli times (1 - d_s), d_s = 1 -
+/// (1 - d_ft)(1 - d_fc)(1 - d_mt)(1 - d_mc). So a crack opened in matrix
+/// tension closes in compression (E2 back) and the other way round. On a
+/// fixed damage the strain is then the gradient of the complementary
+/// energy W*(sigma) = 1/2 sigma . S0 sigma + sum_i c_i(sign sigma_i)
+/// sigma_i^2 / 2, c_i = (1 / (1 - d_i) - 1) / E_i >= 0: convex, and C1
+/// across each switching surface sigma_i = 0 (the switching term and its
+/// derivative vanish there; the Poisson terms do not switch), so the
+/// stress is a single-valued, continuous function of the strain deriving
+/// from the stored energy W = 1/2 sigma . eps, and no strain path creates
+/// energy (test_hashin EnergyConsistentOnAnyPath*, ElasticOnAFixedDamage*).
+/// The signs are those of the stress that results (the unique consistent
+/// choice, W* being strictly convex): from the signs of the undamaged
+/// stress, the components whose sign disagrees are flipped and the stress
+/// recomputed (all 2^n choices tried should the flips cycle). Abaqus' form
+/// switches E2 and E3 together on the sign of s22 + s33, which is not C1: a
+/// point damaged in matrix tension that turns compressive with s22 and s33
+/// of opposite signs gets E2, E3 back at a non-zero strain and its energy
+/// jumps (one 3D point, e33 = -0.004 held, e22 to 1.6 times its onset
+/// strain and back into compression: 23% of the work done on it created).
+/// The onset and growth of damage stay those of the active modes of the
+/// criteria (matrix mode by the sign of s22 + s33 in 3D), each mode with
+/// its own variable and G_f; the effective stress divides each normal
+/// component by 1 - the damage of its own sign. The effective stress is
 /// taken with the step's own damage (a fixed point), so that a uniaxial
 /// stress follows its bilinear law whatever the step. The dissipation the
 /// law books is the energy its stiffness loss releases, W(d_old, eps) -
 /// W(d_new, eps), by the trapezoidal rule over the step's strain path (the
 /// mean of that loss at the previous and the current strain; the step of
-/// the onset takes its current strain alone): non-negative, since C(d)
-/// only decreases, and second order in the step like the work the solver
-/// books (test_hashin EnergyConsistentOnAnyPath*: work = stored + booked
-/// to 3.5e-6 of the work). In a pure mode it sums to G_f / l_c to failure
+/// the onset takes its current strain alone): non-negative, since W*
+/// only grows with the damage, so W(d, eps) only decreases, and second
+/// order in the step like the work the solver books (test_hashin
+/// EnergyConsistentOnAnyPath*: work = stored + booked to 2.1e-6 of the
+/// work). In a pure mode it sums to G_f / l_c to failure
 /// (the area of the bilinear law); after damage of another mode it is less
 /// (the stiffness that mode took is not released twice).
 ///

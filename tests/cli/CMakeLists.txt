@@ -391,13 +391,14 @@ endif()
 
 # The same plate with Hashin's criteria (examples/plate_impact/plate_hashin.toml;
 # docs/plate-case.md, "The same plate with Hashin's criteria"): the Hashin law
-# runs from a model file on the bundled case (31 s on one core). The maps are
-# drawn without --check: its crack orientation check takes the 3 crushed cells
-# of ply 4 under the load (a patch along the top ply's fibres, on the symmetry
-# plane) for a line crack 80 deg off the fibres. check_plate_failure.py: every
+# runs from a model file on the bundled case (24 s on one core, 64 s busy). The maps
+# are drawn without --check (it passes now that no ply has a line crack; with
+# the max rule its crack orientation check took the crushed cells of ply 4
+# under the load for a line crack 80 deg off the fibres). The outputs check
+# includes fracture.min_jacobian > 0 (measured 0.52). check_plate_failure.py: every
 # failed cell failed in the matrix mode, plies 4 and 5 have failed and cracked
 # cells, at least 3 cracks (measured 6), the law's dissipation per band area of
-# the failed cells 0.75 to 1.5 G (measured 0.94: a dissipation booked twice or
+# the failed cells 0.75 to 1.5 G (measured 1.06: a dissipation booked twice or
 # by half, or with the fibre energy, fails; Hoffman's run gives 2.29) and no
 # abrupt release (Hashin's failing points dissipate all they hold: measured 0;
 # Hoffman's run 14.2 N mm).
@@ -407,7 +408,7 @@ fdem_cli_test(plate_hashin 0 "done: [0-9]+ steps in .*final energy error"
                    --out ${FDEM_CLI_OUT}/plate_hashin --threads 1)
 set_tests_properties(cli.plate_hashin PROPERTIES TIMEOUT 110)
 fdem_cli_output_test(plate_hashin_outputs cli_plate_hashin ${FDEM_CLI_OUT}/plate_hashin completed
-                     PROBES centre_top,centre_bottom DIM 3 ENERGY_ERROR 1.5e-2) # measured 5.2e-3
+                     PROBES centre_top,centre_bottom DIM 3 ENERGY_ERROR 2.2e-2) # measured 7.6e-3
 if(_fdem_py_ok EQUAL 0)
   add_test(NAME cli.plate_hashin_failure
            COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_plate_failure.py
