@@ -28,16 +28,47 @@
 /// 1)), irreversible (the largest reached). In each pure mode this is the
 /// bilinear law sigma = (1 - d) E eps of strength X and final strain 2 G_f
 /// / (X l_c): the energy dissipated per unit band area to failure is G_f
-/// (tests/unit/test_hashin.cpp). The damaged stiffness is Abaqus': the
-/// compliance with 1/E1 divided by (1 - d_f), 1/E2 and 1/E3 by (1 - d_m),
-/// the Poisson terms kept, and the shear moduli times (1 - d_s), d_s = 1 -
-/// (1 - d_ft)(1 - d_fc)(1 - d_mt)(1 - d_mc). The effective stress of the
-/// criteria is taken with the step's own damage (a fixed point), so that a
-/// uniaxial stress follows its bilinear law whatever the step. The
-/// dissipation of a step is, per mode, what its bilinear law dissipates
-/// from the old damage to the new one, D(d) = e0 f_f d / (2 (f_f - d (f_f -
-/// 1))): G_f / l_c to failure, exactly, in a pure mode; in a mixed state
-/// the sum over the modes of their own laws.
+/// (tests/unit/test_hashin.cpp). The damaged stiffness is unilateral, a
+/// compliance with the Poisson terms kept and each normal compliance
+/// switched on the sign of its own component of the (damaged) stress:
+/// 1/E1 divided by 1 - d_ft when sigma11 >= 0, else by 1 - d_fc; 1/E2 by
+/// 1 - d_mt when sigma22 >= 0, else 1 - d_mc; in 3D 1/E3 likewise on
+/// sigma33, separately from E2; the shear moduli times (1 - d_s), d_s = 1 -
+/// (1 - d_ft)(1 - d_fc)(1 - d_mt)(1 - d_mc). So a crack opened in matrix
+/// tension closes in compression (E2 back) and the other way round. On a
+/// fixed damage the strain is then the gradient of the complementary
+/// energy W*(sigma) = 1/2 sigma . S0 sigma + sum_i c_i(sign sigma_i)
+/// sigma_i^2 / 2, c_i = (1 / (1 - d_i) - 1) / E_i >= 0: convex, and C1
+/// across each switching surface sigma_i = 0 (the switching term and its
+/// derivative vanish there; the Poisson terms do not switch), so the
+/// stress is a single-valued, continuous function of the strain deriving
+/// from the stored energy W = 1/2 sigma . eps, and no strain path creates
+/// energy (test_hashin EnergyConsistentOnAnyPath*, ElasticOnAFixedDamage*).
+/// The signs are those of the stress that results (the unique consistent
+/// choice, W* being strictly convex): from the signs of the undamaged
+/// stress, the components whose sign disagrees are flipped and the stress
+/// recomputed (all 2^n choices tried should the flips cycle). Abaqus' form
+/// switches E2 and E3 together on the sign of s22 + s33, which is not C1: a
+/// point damaged in matrix tension that turns compressive with s22 and s33
+/// of opposite signs gets E2, E3 back at a non-zero strain and its energy
+/// jumps (one 3D point, e33 = -0.004 held, e22 to 1.6 times its onset
+/// strain and back into compression: 23% of the work done on it created).
+/// The onset and growth of damage stay those of the active modes of the
+/// criteria (matrix mode by the sign of s22 + s33 in 3D), each mode with
+/// its own variable and G_f; the effective stress divides each normal
+/// component by 1 - the damage of its own sign. The effective stress is
+/// taken with the step's own damage (a fixed point), so that a uniaxial
+/// stress follows its bilinear law whatever the step. The dissipation the
+/// law books is the energy its stiffness loss releases, W(d_old, eps) -
+/// W(d_new, eps), by the trapezoidal rule over the step's strain path (the
+/// mean of that loss at the previous and the current strain; the step of
+/// the onset takes its current strain alone): non-negative, since W*
+/// only grows with the damage, so W(d, eps) only decreases, and second
+/// order in the step like the work the solver books (test_hashin
+/// EnergyConsistentOnAnyPath*: work = stored + booked to 2.1e-6 of the
+/// work). In a pure mode it sums to G_f / l_c to failure
+/// (the area of the bilinear law); after damage of another mode it is less
+/// (the stiffness that mode took is not released twice).
 ///
 /// Crack formation (as with Hoffman): the mode of the point is that of its
 /// first onset (fibre or matrix; the larger f when both start in one step,
@@ -93,10 +124,16 @@ struct HashinLaw
 
   /// The ray scaling f of mode m at the effective stress s (N components).
   template <int N> static double index(const Data<N>& d, Mode m, const double* s);
-  /// The damaged stress sigma = C_d(d_f, d_m, d_s) eps.
+  /// The damaged stress sigma = C_d eps of fixed normal damages dn (one
+  /// per normal component: 1/E_i divided by 1 - dn[i]) and shear damage ds.
   template <int N>
-  static void damaged_stress(const Data<N>& d, double df, double dm, double ds, const double* eps,
+  static void damaged_stress(const Data<N>& d, const double* dn, double ds, const double* eps,
                              double* sig);
+  /// The unilateral damaged stress of the mode damages dm[4] (ft, fc, mt,
+  /// mc): each normal component takes the damage of the sign of its own
+  /// component of the resulting stress (the consistent signs).
+  template <int N>
+  static void unilateral_stress(const Data<N>& d, const double* dm, const double* eps, double* sig);
   /// One step of a point (see material/law.h).
   template <int N>
   static PointUpdate update(const Data<N>& d, const double lc[2], const double* eps, PointState p,
@@ -206,15 +243,15 @@ template <int N> inline double HashinLaw::index(const Data<N>& d, Mode m, const 
 }
 
 template <int N>
-inline void HashinLaw::damaged_stress(const Data<N>& d, double df, double dm, double ds,
+inline void HashinLaw::damaged_stress(const Data<N>& d, const double* dn, double ds,
                                       const double* eps, double* sig)
 {
   constexpr int NN = hashin_detail::normals<N>;
-  // Normal block: (Sdiag + A Soff) sigma_n = A eps_n, A = diag(1 - df,
-  // 1 - dm[, 1 - dm]): the compliance with its diagonal divided by A.
+  // Normal block: (Sdiag + A Soff) sigma_n = A eps_n, A = diag(1 - dn):
+  // the compliance with its diagonal divided by A.
   double a[NN], M[NN][NN], b[NN];
   for (int i = 0; i < NN; ++i)
-    a[i] = i == 0 ? 1 - df : 1 - dm;
+    a[i] = 1 - dn[i];
   for (int i = 0; i < NN; ++i)
   {
     for (int j = 0; j < NN; ++j)
@@ -248,6 +285,63 @@ inline void HashinLaw::damaged_stress(const Data<N>& d, double df, double dm, do
 }
 
 template <int N>
+inline void HashinLaw::unilateral_stress(const Data<N>& d, const double* dm, const double* eps,
+                                         double* sig)
+{
+  constexpr int NN = hashin_detail::normals<N>;
+  const double ds = 1 - (1 - dm[0]) * (1 - dm[1]) * (1 - dm[2]) * (1 - dm[3]);
+  // Component i's damages in tension and compression.
+  double dt[NN], dc[NN];
+  for (int i = 0; i < NN; ++i)
+    dt[i] = i == 0 ? dm[fibre_tension] : dm[matrix_tension],
+    dc[i] = i == 0 ? dm[fibre_compression] : dm[matrix_compression];
+  // The signs: a guess from the undamaged stress, then the components whose
+  // sign disagrees with the stress that results are flipped. The stress is
+  // the gradient of a strictly convex complementary energy, so exactly one
+  // consistent choice exists (up to components at zero, where both give
+  // the same stress); should the flips cycle, all choices are tried.
+  double s0[N];
+  hashin_detail::mul<N>(d.C0, eps, s0);
+  bool tension[NN];
+  for (int i = 0; i < NN; ++i)
+    tension[i] = s0[i] >= 0;
+  auto solve = [&](const bool* t, double* out)
+  {
+    double dn[NN];
+    for (int i = 0; i < NN; ++i)
+      dn[i] = t[i] ? dt[i] : dc[i];
+    damaged_stress<N>(d, dn, ds, eps, out);
+    // The violation of the choice (0: consistent).
+    double v = 0;
+    for (int i = 0; i < NN; ++i)
+      if (dt[i] != dc[i] && (t[i] ? out[i] < 0 : out[i] > 0))
+        v += std::abs(out[i]);
+    return v;
+  };
+  for (int it = 0; it <= NN; ++it)
+  {
+    if (solve(tension, sig) == 0)
+      return;
+    for (int i = 0; i < NN; ++i)
+      if (dt[i] != dc[i])
+        tension[i] = sig[i] >= 0;
+  }
+  double best = -1, trial[N];
+  bool t[NN], t_best[NN] = {};
+  for (int c = 0; c < (1 << NN); ++c)
+  {
+    for (int i = 0; i < NN; ++i)
+      t[i] = (c >> i) & 1;
+    const double v = solve(t, trial);
+    if (best < 0 || v < best)
+      best = v, std::copy(t, t + NN, t_best);
+    if (v == 0)
+      break;
+  }
+  solve(t_best, sig);
+}
+
+template <int N>
 inline PointUpdate HashinLaw::update(const Data<N>& d, const double lc[2], const double* eps,
                                      PointState p, double* sig)
 {
@@ -261,17 +355,19 @@ inline PointUpdate HashinLaw::update(const Data<N>& d, const double lc[2], const
   hashin_detail::active_modes<N>(s0, af, am);
   const Mode mf = static_cast<Mode>(af), mm = static_cast<Mode>(am);
   const Mode active[2] = {mf, mm};
-  // The stress for damages dm[4] (all zero: the undamaged s0 itself).
-  auto stress = [&](const double* dm, double* out)
+  // The stress at the strain e for damages dm[4] (all zero: the
+  // undamaged C0 e): unilateral, each normal component with the damage of
+  // the sign of its own stress component.
+  auto stress_at = [&](const double* dm, const double* e, double* out)
   {
     if (dm[0] == 0 && dm[1] == 0 && dm[2] == 0 && dm[3] == 0)
     {
-      std::copy(s0, s0 + N, out);
+      hashin_detail::mul<N>(d.C0, e, out);
       return;
     }
-    const double ds = 1 - (1 - dm[0]) * (1 - dm[1]) * (1 - dm[2]) * (1 - dm[3]);
-    damaged_stress(d, dm[mf], dm[mm], ds, eps, out);
+    unilateral_stress<N>(d, dm, e, out);
   };
+  auto stress = [&](const double* dm, double* out) { stress_at(dm, eps, out); };
   auto energy = [&](const double* s, const double* e)
   {
     double w = 0;
@@ -295,10 +391,17 @@ inline PointUpdate HashinLaw::update(const Data<N>& d, const double lc[2], const
   std::copy(s_old, s_old + N, s_it);
   for (int it = 0; it < 30; ++it)
   {
+    // The effective stress: each normal component divided by 1 - the
+    // damage of its own sign (that of its stiffness), the shears by 1 - d_s.
     const double ds = 1 - (1 - dn[0]) * (1 - dn[1]) * (1 - dn[2]) * (1 - dn[3]);
     double se[N];
     for (int i = 0; i < N; ++i)
-      se[i] = s_it[i] / (i == 0 ? 1 - dn[mf] : i < NN ? 1 - dn[mm] : 1 - ds);
+    {
+      const double di = i >= NN  ? ds
+                        : i == 0 ? (s_it[i] >= 0 ? dn[fibre_tension] : dn[fibre_compression])
+                                 : (s_it[i] >= 0 ? dn[matrix_tension] : dn[matrix_compression]);
+      se[i] = s_it[i] / (1 - di);
+    }
     double next[4] = {dn[0], dn[1], dn[2], dn[3]};
     for (int k = 0; k < 2; ++k)
     {
@@ -337,7 +440,7 @@ inline PointUpdate HashinLaw::update(const Data<N>& d, const double lc[2], const
     const bool same = next[0] == dn[0] && next[1] == dn[1] && next[2] == dn[2] && next[3] == dn[3];
     std::copy(next, next + 4, dn);
     if (same || dn[mf] >= 1 || dn[mm] >= 1)
-      break;
+      break; // (only an active mode grows: it is the one that reaches 1)
     stress(dn, s_it);
   }
   for (int m = 0; m < 4; ++m)
@@ -370,13 +473,11 @@ inline PointUpdate HashinLaw::update(const Data<N>& d, const double lc[2], const
     {
       // The same loss at the previous strain.
       double sp_old[N], sp_new[N];
-      const double ds_old = 1 - (1 - d_old[0]) * (1 - d_old[1]) * (1 - d_old[2]) * (1 - d_old[3]);
-      const double ds_new = 1 - (1 - dn[0]) * (1 - dn[1]) * (1 - dn[2]) * (1 - dn[3]);
-      damaged_stress(d, d_old[mf], d_old[mm], ds_old, e_prev, sp_old);
+      stress_at(d_old, e_prev, sp_old);
       if (failed)
         std::fill(sp_new, sp_new + N, 0.0);
       else
-        damaged_stress(d, dn[mf], dn[mm], ds_new, e_prev, sp_new);
+        stress_at(dn, e_prev, sp_new);
       diss = 0.5 * diss + 0.5 * (energy(sp_old, e_prev) - energy(sp_new, e_prev));
     }
     diss = std::max(0.0, diss);

@@ -246,7 +246,7 @@ fdem_cli_output_test(failure_ok_outputs cli_failure_ok ${FDEM_CLI_OUT}/failure_o
 # CLI; the files and the energy audit (check_outputs.py) and what failed,
 # how much it dissipated per unit crack area and the fragments
 # (check_ply_failure.py) are checked. A crack through the 2 mm x 1 mm strip
-# dissipates at least G A = 4 N mm; measured 2.15 G A in 2D (8 cracks: the
+# dissipates at least G A = 4 N mm; measured 2.13 G A in 2D (8 cracks: the
 # strip breaks in 3 pieces) and 1.14 G A in 3D; upper limits 3.5 and 1.45.
 fdem_cli_test(hashin_2d 0 "done: [0-9]+ steps in .*final energy error"
               CLEAN ${FDEM_CLI_OUT}/hashin_2d FIXTURE cli_hashin_2d
@@ -387,6 +387,42 @@ if(_fdem_mpl_ok EQUAL 0)
                    ${FDEM_CLI_OUT}/plate --check)
   set_tests_properties(cli.plate_case_maps PROPERTIES LABELS cli TIMEOUT 120
                        FIXTURES_REQUIRED cli_plate)
+endif()
+
+# The same plate with Hashin's criteria (examples/plate_impact/plate_hashin.toml;
+# docs/plate-case.md, "The same plate with Hashin's criteria"): the Hashin law
+# runs from a model file on the bundled case (24 s on one core, 64 s busy). The maps
+# are drawn without --check (it passes now that no ply has a line crack; with
+# the max rule its crack orientation check took the crushed cells of ply 4
+# under the load for a line crack 80 deg off the fibres). The outputs check
+# includes fracture.min_jacobian > 0 (measured 0.52). check_plate_failure.py: every
+# failed cell failed in the matrix mode, plies 4 and 5 have failed and cracked
+# cells, at least 3 cracks (measured 6), the law's dissipation per band area of
+# the failed cells 0.75 to 1.5 G (measured 1.06: a dissipation booked twice or
+# by half, or with the fibre energy, fails; Hoffman's run gives 2.29) and no
+# abrupt release (Hashin's failing points dissipate all they hold: measured 0;
+# Hoffman's run 14.2 N mm).
+fdem_cli_test(plate_hashin 0 "done: [0-9]+ steps in .*final energy error"
+              CLEAN ${FDEM_CLI_OUT}/plate_hashin FIXTURE cli_plate_hashin
+              ARGS run ${PROJECT_SOURCE_DIR}/examples/plate_impact/plate_hashin.toml
+                   --out ${FDEM_CLI_OUT}/plate_hashin --threads 1)
+set_tests_properties(cli.plate_hashin PROPERTIES TIMEOUT 110)
+fdem_cli_output_test(plate_hashin_outputs cli_plate_hashin ${FDEM_CLI_OUT}/plate_hashin completed
+                     PROBES centre_top,centre_bottom DIM 3 ENERGY_ERROR 2.2e-2) # measured 7.6e-3
+if(_fdem_py_ok EQUAL 0)
+  add_test(NAME cli.plate_hashin_failure
+           COMMAND ${FDEM_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_plate_failure.py
+                   ${FDEM_CLI_OUT}/plate_hashin --fracture-energy 4 --angles 90,0,90,0,90
+                   --plies 4,5 --ratio 0.75 1.5 --cracks 3 --max-abrupt-release 1e-12)
+  set_tests_properties(cli.plate_hashin_failure PROPERTIES LABELS cli TIMEOUT 60
+                       FIXTURES_REQUIRED cli_plate_hashin)
+endif()
+if(_fdem_mpl_ok EQUAL 0)
+  add_test(NAME cli.plate_hashin_maps
+           COMMAND ${FDEM_TEST_PYTHON} ${PROJECT_SOURCE_DIR}/workflows/plate_maps.py
+                   ${FDEM_CLI_OUT}/plate_hashin)
+  set_tests_properties(cli.plate_hashin_maps PROPERTIES LABELS cli TIMEOUT 120
+                       FIXTURES_REQUIRED cli_plate_hashin)
 endif()
 
 # The full-DE variant of the plate (the reference of the screen's cost,
