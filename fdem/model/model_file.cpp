@@ -1,8 +1,8 @@
 #include "model/model_file.h"
 
 #include "core/error.h"
-#include "io/toml_reader.h"
 #include "element/law_registry.h"
+#include "io/toml_reader.h"
 #include "material/material_library.h"
 #include "mesh/bodies.h"
 #include "mesh/gmsh_reader.h"

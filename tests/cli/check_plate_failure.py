@@ -25,14 +25,14 @@ Exit 0 if all hold, 1 with the failures otherwise.
 """
 
 import argparse
-import csv
-import json
 import math
 import os
 import sys
 
 import h5py
 import numpy as np
+
+from run_record import completed_run
 
 
 def main():
@@ -49,15 +49,7 @@ def main():
     plies = [int(x) for x in a.plies.split(",")]
     failures = []
 
-    with open(os.path.join(a.dir, "run.json")) as f:
-        run = json.load(f)
-    if run.get("status") != "completed":
-        failures.append(f"run.json: status {run.get('status')}, not completed")
-    plastic = run["dissipated"]["plastic"]
-    with open(os.path.join(a.dir, "energy.csv")) as f:
-        last = list(csv.DictReader(f))[-1]
-    if abs(float(last["plastic"]) - plastic) > 1e-9 * max(1.0, abs(plastic)):
-        failures.append(f"energy.csv: plastic {last['plastic']} is not run.json's {plastic}")
+    run, plastic, last = completed_run(a.dir, failures)
 
     with h5py.File(os.path.join(a.dir, "results.h5"), "r") as h5:
         step = h5["step"][max(h5["step"].keys(), key=int)]

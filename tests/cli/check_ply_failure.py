@@ -15,13 +15,13 @@ fraction of 1. Exit 0 if all hold, 1 with the failures otherwise.
 """
 
 import argparse
-import csv
-import json
 import os
 import sys
 
 import h5py
 import numpy as np
+
+from run_record import completed_run
 
 
 def main():
@@ -34,15 +34,7 @@ def main():
     ap.add_argument("--mode", choices=["fibre", "matrix"], required=True)
     a = ap.parse_args()
     failures = []
-    with open(os.path.join(a.dir, "run.json")) as f:
-        run = json.load(f)
-    if run.get("status") != "completed":
-        failures.append(f"run.json: status {run.get('status')}, not completed")
-    plastic = run["dissipated"]["plastic"]
-    with open(os.path.join(a.dir, "energy.csv")) as f:
-        last = list(csv.DictReader(f))[-1]
-    if abs(float(last["plastic"]) - plastic) > 1e-9 * max(1.0, abs(plastic)):
-        failures.append(f"energy.csv: plastic {last['plastic']} is not run.json's {plastic}")
+    run, plastic, _ = completed_run(a.dir, failures)
     ratio = plastic / (a.crack_area * a.fracture_energy)
     print(f"dissipated {plastic:.6g} N mm = {ratio:.4f} x G A "
           f"(G {a.fracture_energy:g} N/mm, A {a.crack_area:g} mm^2)")

@@ -20,6 +20,7 @@
 
 #include "energy_audit.h"
 #include "model_builder.h"
+#include "pulled_strip.h"
 
 using namespace fdem;
 using material::HashinLaw;
@@ -807,32 +808,12 @@ TEST(Hashin, PulledStripIsMeshObjective)
   double per_area[2] = {0, 0};
   for (int level = 0; level < 2; ++level)
   {
-    const int nx = 4 << level, ny = 8 << level;
-    auto mesh = mesh::make_rectangle(1, 2, nx, ny);
-    auto m = test::model_on(std::move(mesh), test::t300());
+    const int nx = 4 << level;
+    auto m = test::pulled_strip(nx, 8 << level);
     m.sections[0].failure = hashin_failure(0, 40, 2.0);
-    m.finite_strain = false;
-    test::fix_group(m, "bottom", 0);
-    test::fix_group(m, "bottom", 1);
-    for (auto n : m.mesh.find_group("top")->nodes)
-      m.constraints.push_back({2 * n + 1, model::ConstraintKind::velocity, 2000.0, 0, "top"});
-    m.mass_damping = 1e5;
     solver::ExplicitSolver s(m);
-    long failed = 0;
     test::EnergyAudit audit;
-    while (s.station_time() < 3e-4 && failed == 0)
-    {
-      s.step();
-      audit.sample(s);
-      failed = 0;
-      for (auto v : s.material_state().failed)
-        failed += v;
-    }
-    for (int i = 0; i < 2000 << level; ++i)
-    {
-      s.step();
-      audit.sample(s);
-    }
+    const long failed = test::pull_until_failure(s, audit, 3e-4, 2000 << level);
     per_area[level] = s.energies().plastic / (1.0 * 1.0); // width 1 mm, thickness 1 mm
     std::printf("h = %.4g mm: dissipated %.6g N mm per mm^2 of crack (Gf 2), abrupt release "
                 "%.3g, energy error max %.2e, cracks %ld, fragments %d\n",

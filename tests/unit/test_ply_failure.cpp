@@ -22,6 +22,7 @@
 #include "crack_dump.h"
 #include "energy_audit.h"
 #include "model_builder.h"
+#include "pulled_strip.h"
 
 using namespace fdem;
 
@@ -227,34 +228,12 @@ TEST(PlyFailure, PulledStripDissipatesInTheAudit)
 {
   for (const bool projected : {true, false})
   {
-    auto mesh = mesh::make_rectangle(1, 2, 4, 8);
-    auto m = test::model_on(std::move(mesh), test::t300());
+    auto m = test::pulled_strip(4, 8);
     m.sections[0] = ply_section(0, true, 2.0, projected);
-    m.finite_strain = false;
-    test::fix_group(m, "bottom", 0);
-    test::fix_group(m, "bottom", 1);
-    for (auto n : m.mesh.find_group("top")->nodes)
-      m.constraints.push_back({2 * n + 1, model::ConstraintKind::velocity, 2000.0, 0, "top"});
-    m.mass_damping = 1e5;
     solver::ExplicitSolver s(m);
-    long failed = 0;
     test::EnergyAudit audit;
-    while (s.station_time() < 3e-4 && failed == 0)
-    {
-      s.step();
-      audit.sample(s);
-      failed = 0;
-      for (auto v : s.material_state().failed)
-        failed += v;
-    }
-    for (int i = 0; i < 2000; ++i)
-    {
-      s.step();
-      audit.sample(s);
-    }
-    failed = 0;
-    for (auto v : s.material_state().failed)
-      failed += v;
+    test::pull_until_failure(s, audit, 3e-4, 2000);
+    const long failed = test::failed_points(s);
     std::printf("t %.3e s: %ld failed elements, plastic %.4e N mm (Gf x width x t = %.4e), abrupt "
                 "release %.3e N mm, energy error max %.2e at %.3e s (end %.2e)\n",
                 s.station_time(), failed, s.energies().plastic, 2.0 * 1.0,
