@@ -1056,6 +1056,20 @@ double Solid3D::min_jacobian(std::span<const double> u, std::int32_t* cell) cons
 void Solid3D::strain_stress(std::span<const double> u, std::span<double> strain,
                             std::span<double> stress) const
 {
+  strain_stress(nullptr, u, strain, stress);
+}
+
+void Solid3D::strain_stress(const MaterialState& st, std::span<const double> u,
+                            std::span<double> strain, std::span<double> stress) const
+{
+  strain_stress(has_failure_ ? &st : nullptr, u, strain, stress);
+}
+
+void Solid3D::strain_stress(const MaterialState* st, std::span<const double> u,
+                            std::span<double> strain, std::span<double> stress) const
+{
+  if (st && st->points() != state_points())
+    throw std::logic_error("Solid3D::strain_stress: the material state is not this set's");
   for (const auto& grp : groups_)
   {
     const int npc = grp.npc, ngp = grp.ngp;
@@ -1079,6 +1093,25 @@ void Solid3D::strain_stress(std::span<const double> u, std::span<double> strain,
         const double ev[6] = {E[0][0], E[1][1], E[2][2], 2 * E[0][1], 2 * E[1][2], 2 * E[0][2]};
         double S[6];
         stress_from(ct, ev, S);
+        if (st && axes_[grp.section[e]].enabled)
+        {
+          const auto p =
+              static_cast<std::size_t>(grp.gp_offset) + e * static_cast<std::size_t>(ngp) + q;
+          if (st->failed[p] == 1)
+            std::fill(S, S + 6, 0.0);
+          else if (st->mode[p] != 0 || st->failed[p] == 2)
+          {
+            // The point's stress about its inelastic strain, material axes.
+            const auto& ax = axes_[grp.section[e]];
+            const double* ep = st->strain_of(p);
+            double em[6], sm[6];
+            solid::mul6(ax.T, ev, em);
+            for (int i = 0; i < 6; ++i)
+              em[i] -= ep[i];
+            solid::mul6(ax.Cm.data(), em, sm);
+            solid::mul6t(ax.T, sm, S);
+          }
+        }
         double sig[3][3] = {{S[0], S[3], S[5]}, {S[3], S[1], S[4]}, {S[5], S[4], S[2]}};
         if (finite_)
         {

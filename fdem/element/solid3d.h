@@ -97,13 +97,14 @@ public:
   /// weighted mean over its integration points).
   void strain_stress(std::span<const double> u, std::span<double> strain,
                      std::span<double> stress) const;
-  /// The ElementSet form: the same (the state is not used: the stress is
-  /// the elastic stress of the total strain, also in failed cells).
-  void strain_stress(const MaterialState&, std::span<const double> u, std::span<double> strain,
-                     std::span<double> stress) const override
-  {
-    strain_stress(u, strain, stress);
-  }
+  /// The same with the material state (a set with a failure law): a point
+  /// that has yielded carries Cm (T E - eps_i) in material axes (eps_i its
+  /// inelastic strain: Hoffman's plastic strain, Hashin's eps - C0^-1
+  /// sigma at its last update), rotated back; a failed point (failed = 1)
+  /// none; points that never yielded, and sets without a law, the elastic
+  /// stress as above.
+  void strain_stress(const MaterialState& st, std::span<const double> u, std::span<double> strain,
+                     std::span<double> stress) const override;
   /// Element stiffness (small strain) of cell c, (3n)^2 row-major with dofs
   /// node-major (x, y, z of node 0, then node 1, ...), and its nodes.
   void element_stiffness(std::int32_t c, std::vector<double>& k,
@@ -177,6 +178,8 @@ public:
 
 private:
   void build_failure(std::span<const double> x, const std::string& source);
+  void strain_stress(const MaterialState* st, std::span<const double> u, std::span<double> strain,
+                     std::span<double> stress) const;
   /// Integration points of all groups.
   std::size_t state_points() const;
 

@@ -873,3 +873,106 @@ TEST(Hashin, Registered)
         << e.what();
   }
 }
+
+// The 3D stress output follows the material state: a 30 degree ply of
+// tetrahedra stretched across its fibres past onset (softening) gives, per
+// cell, a stress whose energy 1/2 sigma . eps is the set's strain energy
+// (the law's secant energy, checked independently of the output's rotation
+// to material axes and back), below the elastic stress of the same strain;
+// before onset the output is the elastic one, bit for bit; once every
+// point has failed it is zero. (The output ignored the state before:
+// failed cells showed the elastic stress of their total strain.)
+TEST(Hashin, Solid3DStressOutputFollowsTheMaterialState)
+{
+  const double angle = 30, a = angle * M_PI / 180, c = std::cos(a), s = std::sin(a);
+  const auto f = hashin_failure(angle, 40, 2.0);
+  const auto mat = test::t300();
+  auto mesh = mesh::make_box(1, 1, 0.5, 2, 2, 1, mesh::CellType::tetrahedron4);
+  element::Section sec;
+  sec.name = "ply";
+  sec.C = material::rotate_about_z(material::stiffness_3d(mat), angle);
+  sec.rho = mat.rho;
+  sec.thickness = 1;
+  sec.failure = f;
+  element::Solid3D el;
+  std::vector<std::int32_t> sc(mesh.num_cells(), 0);
+  el.build(mesh.x, mesh.cells, mesh.offsets(), mesh.types(), sc, std::vector<element::Section>{sec},
+           "test", false);
+  auto st = el.initial_state();
+  const auto nc = static_cast<std::size_t>(el.size());
+  const double e22_onset = f.strengths.Yt / f.E2; // about: the point is not in uniaxial stress
+  auto displacement = [&](double k)
+  {
+    // eps_22 = k in ply axes: global xx, yy, xy (tensor) = s^2 k, c^2 k, -c s k.
+    std::vector<double> u(mesh.x.size());
+    for (std::int32_t n = 0; n < mesh.num_nodes(); ++n)
+    {
+      const double x = mesh.x[3 * n], y = mesh.x[3 * n + 1];
+      u[3 * n] = s * s * k * x - c * s * k * y;
+      u[3 * n + 1] = -c * s * k * x + c * c * k * y;
+    }
+    return u;
+  };
+  std::vector<double> eps(6 * nc), sig(6 * nc), eps0(6 * nc), sig0(6 * nc);
+  auto step_to = [&](double k)
+  {
+    const auto u = displacement(k);
+    std::vector<double> force(u.size(), 0.0);
+    double energy = 0, D = 0, R = 0;
+    el.add_internal_forces(st, u, force, true, std::span<double>(&energy, 1),
+                           std::span<double>(&D, 1), std::span<double>(&R, 1));
+    el.strain_stress(st, u, eps, sig);
+    el.strain_stress(u, eps0, sig0);
+    return u;
+  };
+  auto output_energy = [&]
+  {
+    double w = 0;
+    for (std::size_t k = 0; k < nc; ++k)
+      for (int i = 0; i < 6; ++i)
+        w += 0.5 * el.volume(static_cast<std::int32_t>(k)) * sig[6 * k + i] * eps[6 * k + i] *
+             (i < 3 ? 1.0 : 2.0);
+    return w;
+  };
+  // Before onset: the elastic stress.
+  step_to(0.5 * e22_onset);
+  for (std::size_t i = 0; i < sig.size(); ++i)
+    ASSERT_EQ(sig[i], sig0[i]);
+  // Softening: the output's energy is the set's, below the elastic one.
+  double k = 0.5 * e22_onset;
+  bool softening = false;
+  for (int n = 0; n < 400 && !softening; ++n)
+  {
+    k += 0.01 * e22_onset;
+    step_to(k);
+    std::vector<double> soft(nc), failed(nc), mode(nc);
+    el.cell_failure(st, soft, failed, mode);
+    softening = *std::min_element(soft.begin(), soft.end()) > 0.3 &&
+                *std::max_element(failed.begin(), failed.end()) == 0;
+  }
+  ASSERT_TRUE(softening);
+  const auto u = displacement(k);
+  const double w_set = el.strain_energy(st, u), w_out = output_energy();
+  double w_elastic = 0;
+  for (std::size_t c2 = 0; c2 < nc; ++c2)
+    for (int i = 0; i < 6; ++i)
+      w_elastic += 0.5 * el.volume(static_cast<std::int32_t>(c2)) * sig0[6 * c2 + i] *
+                   eps0[6 * c2 + i] * (i < 3 ? 1.0 : 2.0);
+  std::printf("softening at eps22 = %.3f x onset: energy of the output %.9g, of the set %.9g, "
+              "elastic %.9g N mm\n",
+              k / e22_onset, w_out, w_set, w_elastic);
+  EXPECT_NEAR(w_out, w_set, 1e-9 * w_set);
+  EXPECT_LT(w_out, 0.8 * w_elastic);
+  // Failed: no stress.
+  for (int n = 0; n < 4000; ++n)
+  {
+    k += 0.01 * e22_onset;
+    step_to(k);
+    if (std::all_of(st.failed.begin(), st.failed.end(), [](auto v) { return v == 1; }))
+      break;
+  }
+  ASSERT_TRUE(std::all_of(st.failed.begin(), st.failed.end(), [](auto v) { return v == 1; }));
+  for (std::size_t i = 0; i < sig.size(); ++i)
+    EXPECT_EQ(sig[i], 0.0) << i;
+  EXPECT_GT(*std::max_element(sig0.begin(), sig0.end()), 0.0);
+}
