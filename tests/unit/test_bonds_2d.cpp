@@ -17,6 +17,8 @@
 #include <random>
 #include <vector>
 
+#include "bond_stack.h"
+
 using namespace fdem;
 
 namespace
@@ -24,51 +26,21 @@ namespace
 constexpr double lx = 2.0, hb = 0.5, ht = 0.6; // interface at y = hb
 constexpr double thickness = 1.5, tolerance = 1e-3;
 
-/// AS4/PEEK interface: K = 1e5 N/mm^3, N = 80, S = 100 MPa, GIc = 0.969,
-/// GIIc = 1.719 N/mm, eta = 2.284.
-contact::CohesiveLaw as4_peek()
-{
-  return {1e5, 80.0, 100.0, 0.969, 1.719, 2.284, contact::MixedMode::benzeggagh_kenane};
-}
-
-struct Stack
-{
-  mesh::Mesh m;
-  std::vector<std::int32_t> node_body;
-  mesh::Surface surface;
-  std::int32_t num_nodes() const { return m.num_nodes(); }
-  std::span<const double> x0() const { return m.x; }
-  bool on_interface(std::int32_t n) const { return std::abs(m.x[2 * n + 1] - hb) < 1e-12; }
-};
+using Stack = test::BondStack;
+using test::as4_peek;
 
 /// Two plies stacked along y: 5 x 2 squares below, body 0, and 4 x 2
 /// above, body 1, with their own nodes; every cell 1.5 mm thick.
 Stack make_stack()
 {
-  Stack s;
-  s.m = mesh::make_rectangle(lx, hb, 5, 2);
-  mesh::append(s.m, mesh::make_rectangle(lx, ht, 4, 2), 0, hb, "_b");
-  std::vector<std::int32_t> body_of_cell(s.m.num_cells(), 0);
-  for (auto c : s.m.find_group("domain_b")->cells)
-    body_of_cell[c] = 1;
-  s.node_body.assign(s.m.num_nodes(), -1);
-  for (std::int32_t c = 0; c < s.m.num_cells(); ++c)
-    for (auto n : s.m.cell(c))
-      s.node_body[n] = body_of_cell[c];
-  const std::vector<double> cell_t(s.m.num_cells(), thickness);
-  s.surface = mesh::extract_surface(2, s.m.cells, {}, {}, cell_t, s.m.num_nodes());
-  return s;
+  auto m = mesh::make_rectangle(lx, hb, 5, 2);
+  mesh::append(m, mesh::make_rectangle(lx, ht, 4, 2), 0, hb, "_b");
+  return test::bond_stack(std::move(m), hb, thickness);
 }
 
 contact::InterfaceSpec spec(bool transition = false)
 {
-  contact::InterfaceSpec sp;
-  sp.body_a = 0, sp.body_b = 1;
-  sp.law = as4_peek();
-  sp.tolerance = tolerance;
-  sp.transition = transition;
-  sp.name = "ply 0 / ply 1";
-  return sp;
+  return test::bond_spec(tolerance, transition);
 }
 
 /// u = the rigid motion x -> R(angle) x + c.
@@ -85,25 +57,14 @@ std::vector<double> rigid_motion(const Stack& s, double angle, const std::array<
   return u;
 }
 
-/// u = d on the nodes of the top body, 0 below.
 std::vector<double> move_top(const Stack& s, const std::array<double, 2>& d)
 {
-  std::vector<double> u(s.m.x.size(), 0.0);
-  for (std::int32_t n = 0; n < s.num_nodes(); ++n)
-    if (s.node_body[n] == 1)
-      u[2 * n] = d[0], u[2 * n + 1] = d[1];
-  return u;
+  return test::move_top<2>(s, d);
 }
 
-/// The resultant of the forces the bonds apply to one body (f holds minus
-/// the forces).
 std::array<double, 2> force_on(const Stack& s, const std::vector<double>& f, std::int32_t body)
 {
-  std::array<double, 2> r{};
-  for (std::int32_t n = 0; n < s.num_nodes(); ++n)
-    if (s.node_body[n] == body)
-      r[0] -= f[2 * n], r[1] -= f[2 * n + 1];
-  return r;
+  return test::force_on<2>(s, f, body);
 }
 } // namespace
 

@@ -17,6 +17,8 @@
 #include <random>
 #include <vector>
 
+#include "bond_stack.h"
+
 using namespace fdem;
 using mesh::CellType;
 
@@ -25,51 +27,21 @@ namespace
 constexpr double lx = 2.0, ly = 1.5, hb = 0.5, ht = 0.6; // interface at z = hb
 constexpr double tolerance = 1e-3;
 
-/// AS4/PEEK interface: K = 1e5 N/mm^3, N = 80, S = 100 MPa, GIc = 0.969,
-/// GIIc = 1.719 N/mm, eta = 2.284.
-contact::CohesiveLaw as4_peek()
-{
-  return {1e5, 80.0, 100.0, 0.969, 1.719, 2.284, contact::MixedMode::benzeggagh_kenane};
-}
+using Stack = test::BondStack;
+using test::as4_peek;
 
 /// Two boxes stacked along z: 5 x 5 x 2 (as wedges) below, body 0, and
 /// 4 x 4 x 2 hexahedra above, body 1, with their own nodes.
-struct Stack
-{
-  mesh::Mesh m;
-  std::vector<std::int32_t> node_body;
-  mesh::Surface surface;
-  std::int32_t num_nodes() const { return m.num_nodes(); }
-  std::span<const double> x0() const { return m.x; }
-  bool on_interface(std::int32_t n) const { return std::abs(m.x[3 * n + 2] - hb) < 1e-12; }
-};
-
 Stack make_stack()
 {
-  Stack s;
-  s.m = mesh::make_box(lx, ly, hb, 5, 5, 2, CellType::wedge6);
-  mesh::append(s.m, mesh::make_box(lx, ly, ht, 4, 4, 2, CellType::hexahedron8), 0, 0, "_b", hb);
-  std::vector<std::int32_t> body_of_cell(s.m.num_cells(), 0);
-  for (auto c : s.m.find_group("domain_b")->cells)
-    body_of_cell[c] = 1;
-  s.node_body.assign(s.m.num_nodes(), -1);
-  for (std::int32_t c = 0; c < s.m.num_cells(); ++c)
-    for (auto n : s.m.cell(c))
-      s.node_body[n] = body_of_cell[c];
-  s.surface = mesh::extract_surface(3, s.m.cells, s.m.offsets(), s.m.types(), {}, s.m.num_nodes());
-  return s;
+  auto m = mesh::make_box(lx, ly, hb, 5, 5, 2, CellType::wedge6);
+  mesh::append(m, mesh::make_box(lx, ly, ht, 4, 4, 2, CellType::hexahedron8), 0, 0, "_b", hb);
+  return test::bond_stack(std::move(m), hb);
 }
 
 contact::InterfaceSpec spec(bool transition = false, std::vector<std::int32_t> cracked = {})
 {
-  contact::InterfaceSpec sp;
-  sp.body_a = 0, sp.body_b = 1;
-  sp.law = as4_peek();
-  sp.tolerance = tolerance;
-  sp.transition = transition;
-  sp.cracked_nodes = std::move(cracked);
-  sp.name = "ply 0 / ply 1";
-  return sp;
+  return test::bond_spec(tolerance, transition, std::move(cracked));
 }
 
 /// u = the rigid motion x -> R x + c.
@@ -98,27 +70,14 @@ std::vector<double> rigid_motion(const Stack& s, const std::array<double, 3>& ax
   return u;
 }
 
-/// u = d on the nodes of the top body, 0 below.
 std::vector<double> move_top(const Stack& s, const std::array<double, 3>& d)
 {
-  std::vector<double> u(s.m.x.size(), 0.0);
-  for (std::int32_t n = 0; n < s.num_nodes(); ++n)
-    if (s.node_body[n] == 1)
-      for (int i = 0; i < 3; ++i)
-        u[3 * n + i] = d[i];
-  return u;
+  return test::move_top<3>(s, d);
 }
 
-/// The resultant of the forces the bonds apply to one body (f holds minus
-/// the forces).
 std::array<double, 3> force_on(const Stack& s, const std::vector<double>& f, std::int32_t body)
 {
-  std::array<double, 3> r{};
-  for (std::int32_t n = 0; n < s.num_nodes(); ++n)
-    if (s.node_body[n] == body)
-      for (int i = 0; i < 3; ++i)
-        r[i] -= f[3 * n + i];
-  return r;
+  return test::force_on<3>(s, f, body);
 }
 
 double total_area(const contact::BondedInterfaces& b)
